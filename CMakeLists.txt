@@ -1,0 +1,68 @@
+cmake_minimum_required(VERSION 3.25)
+project(jointnet VERSION 0.1.0 LANGUAGES C CXX)
+
+# --- Options ---------------------------------------------------------------------------------
+option(JOINTNET_BUILD_TESTS "Build the unit and integration tests" ON)
+option(JOINTNET_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(JOINTNET_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+set(JOINTNET_SANITIZE "" CACHE STRING "Sanitizers to enable, e.g. address,undefined")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# One place for the warning flags every jointnet target uses.
+add_library(jointnet_warnings INTERFACE)
+target_compile_options(jointnet_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       $<$<BOOL:${JOINTNET_WARNINGS_AS_ERRORS}>:-Werror>)
+if(JOINTNET_SANITIZE)
+  target_compile_options(jointnet_warnings INTERFACE -fsanitize=${JOINTNET_SANITIZE}
+                         -fno-omit-frame-pointer)
+  target_link_options(jointnet_warnings INTERFACE -fsanitize=${JOINTNET_SANITIZE})
+endif()
+
+# --- Dependencies (all Debian packages; deploy/install-deps.sh installs them) -----------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(orocos_kdl REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps 2.9 REQUIRED)
+find_program(JOINTNET_FASTDDSGEN fastddsgen REQUIRED)
+
+include(cmake/JointnetIdl.cmake)
+
+# --- Components (one-way dependency order: idl -> plant -> designer -> deploy; agents -> idl) ---
+add_subdirectory(idl)
+add_subdirectory(plant)
+add_subdirectory(agents)
+add_subdirectory(designer)
+add_subdirectory(deploy)
+
+if(JOINTNET_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(JOINTNET_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+
+# --- Installable package config ---------------------------------------------------------------
+include(CMakePackageConfigHelpers)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/jointnetConfigVersion.cmake
+                                 COMPATIBILITY SameMajorVersion)
+install(FILES cmake/jointnetConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/jointnetConfigVersion.cmake
+        DESTINATION lib/cmake/jointnet)
+install(DIRECTORY models/ DESTINATION share/jointnet/models)
+install(DIRECTORY deploy/qos/ DESTINATION share/jointnet/qos)

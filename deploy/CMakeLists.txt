@@ -1,0 +1,12 @@
+# The `jointnet` command: one executable, one subcommand per file in cli/.
+add_executable(jointnet
+  cli/main.cpp
+  cli/model_command.cpp
+  cli/simulate_command.cpp
+  cli/design_command.cpp
+)
+target_include_directories(jointnet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+target_link_libraries(jointnet PRIVATE jointnet::plant jointnet::designer CLI11::CLI11
+                                       nlohmann_json::nlohmann_json jointnet_warnings)
+target_compile_definitions(jointnet PRIVATE JOINTNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+install(TARGETS jointnet RUNTIME DESTINATION bin)

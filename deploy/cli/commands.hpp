@@ -1,0 +1,19 @@
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+namespace jointnet::cli {
+
+/// The robot description used when `--robot` is not given: models/compact_arm.yaml of the source
+/// tree (or of the installed share folder).
+std::string default_robot_path();
+
+/// Each subcommand registers itself on the top-level app; its callback runs the command and
+/// throws std::exception with a user-facing message on failure (main() prints it, exits 1).
+void add_model_command(CLI::App& app);
+void add_simulate_command(CLI::App& app);
+void add_design_command(CLI::App& app);
+
+}  // namespace jointnet::cli

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package jointnet needs to build, test and run, and nothing else.
+# Idempotent: packages already installed are skipped; apt-get update runs at most once, and only
+# when something is missing. Uses sudo only when not root.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake make g++ pkg-config git
+  # libraries
+  libeigen3-dev            # Eigen 3.4 (linear algebra, matrix exponential)
+  libsundials-dev          # SUNDIALS 6.4 (CVODE)
+  libsdp-dev               # CSDP, the SDP solver used by the designer
+  liburdfdom-dev           # URDF parsing
+  liborocos-kdl-dev        # Orocos KDL (rigid-body kinematics and dynamics)
+  libyaml-cpp-dev          # robot descriptions, gains files, experiments
+  libcli11-dev             # command line
+  nlohmann-json3-dev       # JSON outputs
+  libfastrtps-dev          # Fast DDS 2.9
+  fastddsgen               # IDL code generator
+  fastdds-tools            # `fastdds shm clean`
+  libgtest-dev libgmock-dev libbenchmark-dev   # tests and benchmarks
+  # run-time helpers
+  python3 python3-numpy python3-matplotlib     # plots
+  iproute2                 # network namespaces for the multi-host tests
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update
+$SUDO apt-get install -y --no-install-recommends "${missing[@]}"

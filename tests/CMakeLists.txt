@@ -1,0 +1,25 @@
+# Each component declares its tests in tests/<component>.cmake, so parallel work on
+# different components never edits the same file.
+set(JOINTNET_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set(JOINTNET_SOURCE_DIR ${PROJECT_SOURCE_DIR})
+
+# jointnet_unit_test(NAME name SOURCES ... LIBS ...)
+function(jointnet_unit_test)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock
+                                            jointnet_warnings)
+  target_compile_definitions(${ARG_NAME} PRIVATE
+    JOINTNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    JOINTNET_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    JOINTNET_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
+  gtest_discover_tests(${ARG_NAME} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 300
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/plant.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/designer.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/runtime.cmake OPTIONAL)
