@@ -1,0 +1,103 @@
+// `jointnet model` and `jointnet simulate` end to end: run the real binary.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <sys/wait.h>
+
+#include "jointnet/plant/linearization.hpp"
+#include "plant_test_support.hpp"
+
+namespace jointnet::plant {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Result {
+  int exit_code;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(JOINTNET_BINARY_DIR) + "/deploy/jointnet " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int status = p ? pclose(p) : -1;
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(ModelCommand, PrintsHomeValuesAndExportsTheLinearModel) {
+  const auto out = testing::scratch_dir() / "lin.json";
+  const auto r = run("model --robot " + testing::reference_yaml().string() + " --export-linear " +
+                     out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("M(home)"));
+  EXPECT_THAT(r.output, HasSubstr("1.3096"));
+  EXPECT_THAT(r.output, HasSubstr("7.5411"));  // G1
+  EXPECT_THAT(r.output, HasSubstr("natural frequencies"));
+  const auto j = nlohmann::json::parse(read_file(out));
+  EXPECT_EQ(j["state_order"], "original");
+  EXPECT_DOUBLE_EQ(j["T"].get<double>(), 0.001);
+  ASSERT_EQ(j["F"].size(), 16u);
+  ASSERT_EQ(j["F"][0].size(), 16u);
+  ASSERT_EQ(j["H"].size(), 16u);
+  ASSERT_EQ(j["H"][0].size(), 4u);
+  const auto lin = linearize_at_home(RobotModel::load(testing::reference_yaml()));
+  for (int r2 = 0; r2 < 16; ++r2) {
+    for (int c = 0; c < 16; ++c) EXPECT_DOUBLE_EQ(j["F"][r2][c].get<double>(), lin.discrete.F(r2, c));
+    for (int c = 0; c < 4; ++c) EXPECT_DOUBLE_EQ(j["H"][r2][c].get<double>(), lin.discrete.H(r2, c));
+  }
+}
+
+TEST(SimulateCommand, RunsFromACsvAndWritesTrueAndMeasuredStates) {
+  const auto dir = testing::scratch_dir();
+  {
+    std::ofstream u(dir / "u.csv");
+    u << "t,u1,u2,u3,u4\n";
+    for (int k = 0; k < 300; ++k) u << k * 1e-3 << ",0.907,0.004,0,0.642\n";
+  }
+  const auto r = run("simulate --robot " + testing::reference_yaml().string() + " --input " +
+                     (dir / "u.csv").string() + " --out " + (dir / "x.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream x(dir / "x.csv");
+  std::string header, line;
+  std::getline(x, header);
+  EXPECT_EQ(header.rfind("t,q1,q2,q3,q4,qd1,", 0), 0u);
+  EXPECT_THAT(header, HasSubstr(",thd4,m_q1,"));
+  int rows = 0;
+  while (std::getline(x, line)) ++rows;
+  EXPECT_EQ(rows, 301);  // one per sample, plus the final state
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.csv.partial"));
+}
+
+TEST(SimulateCommand, RejectsABadCsvWithItsLineNumberAndWritesNothing) {
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "u.csv") << "t,u1,u2,u3,u4\n0,1,1,1,1\n0.001,1,1,1\n";
+  const auto r = run("simulate --robot " + testing::reference_yaml().string() + " --input " +
+                     (dir / "u.csv").string() + " --out " + (dir / "x.csv").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("u.csv:3: has 4 columns, expected 5"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.csv"));
+}
+
+TEST(SimulateCommand, RejectsABadRobot) {
+  const auto r = run("simulate --robot /nonexistent.yaml --signal hold --out /tmp/never.csv");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("/nonexistent.yaml"));
+}
+
+}  // namespace
+}  // namespace jointnet::plant

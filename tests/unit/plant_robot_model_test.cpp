@@ -1,0 +1,211 @@
+// Robot description loading and validation (issue 2, section 2), and the reference values of
+// compact-arm-parameters.md ("What a correct model gives at home").
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "jointnet/plant/dynamics.hpp"
+#include "jointnet/plant/errors.hpp"
+#include "jointnet/plant/linearization.hpp"
+#include "jointnet/plant/simulator.hpp"
+#include "jointnet/plant/synthetic_chain.hpp"
+#include "plant_test_support.hpp"
+
+namespace jointnet::plant {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using testing::edited_robot;
+using testing::reference_yaml;
+using testing::replace_once;
+
+TEST(RobotModel, LoadsTheCompactArm) {
+  const auto m = RobotModel::load(reference_yaml());
+  ASSERT_EQ(m.num_joints(), 4);
+  EXPECT_EQ(m.joint(0).name, "j1");
+  EXPECT_DOUBLE_EQ(m.joint(0).spring_stiffness, 188.0);
+  EXPECT_DOUBLE_EQ(m.joint(2).spring_stiffness, 103.0);
+  EXPECT_DOUBLE_EQ(m.joint(3).spring_damping, 0.30454);
+  EXPECT_DOUBLE_EQ(m.joint(1).voltage_gain, 8.311010);
+  EXPECT_DOUBLE_EQ(m.joint(3).voltage_limit, 24.0);
+  EXPECT_DOUBLE_EQ(m.sample_period_s(), 0.001);
+  EXPECT_EQ(m.sensors().link_encoder.bits, 12);
+  EXPECT_TRUE(m.sensors().motor_encoder.before_gearbox);
+  EXPECT_EQ(m.sensors().velocity_filter_order, 3);
+  EXPECT_DOUBLE_EQ(m.sensors().velocity_filter_cutoff_hz, 20.0);
+  EXPECT_DOUBLE_EQ(m.gravity()(2), -9.81);
+  // The tool point is a fixed segment: 5 segments, 4 joints.
+  EXPECT_EQ(m.chain().getNrOfJoints(), 4u);
+  EXPECT_EQ(m.chain().getNrOfSegments(), 5u);
+}
+
+// compact-arm-parameters.md gives M(0), G(0), ∂G/∂q(0), the holding voltage and the spring
+// deflection to 3-4 significant digits.
+TEST(RobotModel, HomeValuesMatchTheParameterFile) {
+  const auto m = RobotModel::load(reference_yaml());
+  ArmDynamics dyn(m);
+  const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(4);
+  Eigen::MatrixXd M(4, 4), dG(4, 4);
+  Eigen::VectorXd G(4);
+  dyn.mass_matrix(q0, M);
+  dyn.gravity(q0, G);
+  dyn.gravity_jacobian(q0, dG);
+  Eigen::Matrix4d M_ref;
+  M_ref << 1.3096, 0.0007, 0.0013, 0.1169, 0.0007, 1.1374, -0.3329, 0.0004, 0.0013, -0.3329,
+      0.1722, 0, 0.1169, 0.0004, 0, 0.0674;
+  Eigen::Vector4d G_ref(7.541, 0.029, 0, 3.942);
+  Eigen::Matrix4d dG_ref;
+  dG_ref << 25.829, 0, 0.029, 0.249, 0, 25.829, -7.541, 0, 0.029, -7.541, 0, 0, 0.249, 0, 0,
+      0.249;
+  for (int r = 0; r < 4; ++r) {
+    EXPECT_NEAR(G(r), G_ref(r), 6e-4) << "G(" << r << ")";
+    for (int c = 0; c < 4; ++c) {
+      EXPECT_NEAR(M(r, c), M_ref(r, c), 6e-5) << "M(" << r << "," << c << ")";
+      EXPECT_NEAR(dG(r, c), dG_ref(r, c), 6e-4) << "dG/dq(" << r << "," << c << ")";
+    }
+  }
+  const auto eq = static_equilibrium(m, q0);
+  const Eigen::Vector4d u_ref(0.907, 0.004, 0, 0.642);
+  const Eigen::Vector4d defl_ref(0.0401, 0.0002, 0, 0.0383);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(eq.u(i), u_ref(i), 6e-4);
+    EXPECT_NEAR(eq.x(8 + i) - eq.x(i), defl_ref(i), 6e-5);
+  }
+}
+
+TEST(RobotModel, AnySerialChainLoadsAndSimulates) {
+  for (int n : {1, 2, 7}) {
+    SCOPED_TRACE(n);
+    const auto yaml = write_synthetic_chain(testing::scratch_dir(), n);
+    const auto m = RobotModel::load(yaml);
+    ASSERT_EQ(m.num_joints(), n);
+    const auto lin = linearize_at_home(m);
+    EXPECT_EQ(lin.discrete.F.rows(), 4 * n);
+    EXPECT_EQ(lin.discrete.H.cols(), n);
+    // Held at its equilibrium with the holding voltage, the chain stays put for 0.2 s.
+    Simulator sim(m, lin.equilibrium.x);
+    for (int k = 0; k < 200; ++k) ASSERT_TRUE(sim.advance(lin.equilibrium.u, 1e-3).ok());
+    EXPECT_LT((sim.state() - lin.equilibrium.x).cwiseAbs().maxCoeff(), 1e-8);
+    // A kick moves it and it stays finite.
+    Eigen::VectorXd u = lin.equilibrium.u;
+    u(0) += 2.0;
+    for (int k = 0; k < 200; ++k) ASSERT_TRUE(sim.advance(u, 1e-3).ok());
+    EXPECT_GT(std::abs(sim.state()(0)), 1e-4);
+    EXPECT_TRUE(sim.state().allFinite());
+  }
+}
+
+// --- Rejections: each names the file, the field and the value ---------------------------------
+
+void expect_rejected(const std::filesystem::path& yaml, const std::vector<std::string>& parts) {
+  try {
+    (void)RobotModel::load(yaml);
+    FAIL() << "loaded a bad description without an error";
+  } catch (const ConfigError& e) {
+    for (const auto& p : parts) EXPECT_THAT(e.what(), HasSubstr(p));
+  }
+}
+
+TEST(RobotModelRejects, MissingFile) { expect_rejected("/nonexistent/robot.yaml", {"does not exist"}); }
+
+TEST(RobotModelRejects, MissingField) {
+  const auto y = edited_robot([](YAML::Node& n) { n["joints"][1].remove("k_s"); });
+  expect_rejected(y, {y.string(), "joints[1].k_s", "missing"});
+}
+
+TEST(RobotModelRejects, MissingTopLevelField) {
+  const auto y = edited_robot([](YAML::Node& n) { n.remove("urdf"); });
+  expect_rejected(y, {"urdf", "missing"});
+}
+
+TEST(RobotModelRejects, UnknownField) {
+  const auto y = edited_robot([](YAML::Node& n) { n["joints"][2]["stiffnes"] = 3.0; });
+  expect_rejected(y, {"joints[2].stiffnes", "unknown field"});
+}
+
+TEST(RobotModelRejects, UnknownSensorField) {
+  const auto y = edited_robot([](YAML::Node& n) { n["sensors"]["link_encoder"]["bitz"] = 12; });
+  expect_rejected(y, {"sensors.link_encoder.bitz", "unknown field"});
+}
+
+TEST(RobotModelRejects, NonPositiveStiffness) {
+  const auto y = edited_robot([](YAML::Node& n) { n["joints"][0]["k_s"] = -5.0; });
+  expect_rejected(y, {"joints[0].k_s", "-5", "> 0"});
+  const auto z = edited_robot([](YAML::Node& n) { n["joints"][3]["k_s"] = 0.0; });
+  expect_rejected(z, {"joints[3].k_s", "> 0"});
+}
+
+TEST(RobotModelRejects, NegativeDamping) {
+  const auto y = edited_robot([](YAML::Node& n) { n["joints"][0]["d_m"] = -1.0; });
+  expect_rejected(y, {"joints[0].d_m", ">= 0"});
+}
+
+TEST(RobotModelRejects, NaNAndInfinity) {
+  const auto y = edited_robot([](YAML::Node& n) { n["joints"][1]["J_m"] = ".nan"; });
+  expect_rejected(y, {"joints[1].J_m", "not a finite number"});
+  const auto z = edited_robot([](YAML::Node& n) { n["gravity"][2] = "-.inf"; });
+  expect_rejected(z, {"gravity[2]", "not a finite number"});
+  const auto w = edited_robot({}, [](std::string& u) {
+    replace_once(u, "<mass value=\"3.3268\"/>", "<mass value=\"nan\"/>");
+  });
+  expect_rejected(w, {"compact_arm.urdf", "link 'link3'.inertial", "not a finite number"});
+}
+
+TEST(RobotModelRejects, NonNumeric) {
+  const auto y = edited_robot([](YAML::Node& n) { n["joints"][0]["V_m"] = "eight"; });
+  expect_rejected(y, {"joints[0].V_m", "eight"});
+}
+
+TEST(RobotModelRejects, NonPositiveMass) {
+  const auto y = edited_robot({}, [](std::string& u) {
+    replace_once(u, "<mass value=\"2.9687\"/>", "<mass value=\"-2.9687\"/>");
+  });
+  expect_rejected(y, {"compact_arm.urdf", "link 'link4'.inertial.mass", "-2.9687", "> 0"});
+}
+
+TEST(RobotModelRejects, InertiaBreakingTriangleInequality) {
+  const auto y = edited_robot({}, [](std::string& u) {
+    replace_once(u, "ixx=\"0.061462\" iyy=\"0.061462\" izz=\"0.003000\"",
+                 "ixx=\"0.01\" iyy=\"0.01\" izz=\"0.05\"");
+  });
+  expect_rejected(y, {"link 'link3'.inertial.inertia", "triangle inequality"});
+}
+
+TEST(RobotModelRejects, NonSerialTree) {
+  const auto y = edited_robot({}, [](std::string& u) {
+    replace_once(u, "<link name=\"tool\"/>",
+                 "<link name=\"tool\"/><link name=\"extra\"/>"
+                 "<joint name=\"branch\" type=\"fixed\"><parent link=\"link2\"/>"
+                 "<child link=\"extra\"/></joint>");
+  });
+  expect_rejected(y, {"link 'link2'", "non-serial tree", "extra"});
+}
+
+TEST(RobotModelRejects, JointListDoesNotMatchUrdf) {
+  const auto fewer = edited_robot([](YAML::Node& n) { n["joints"].remove(3); });
+  expect_rejected(fewer, {"joints", "lists 3 joints", "has 4 revolute joints"});
+  const auto renamed = edited_robot([](YAML::Node& n) { n["joints"][2]["name"] = "elbow"; });
+  expect_rejected(renamed, {"joints[2].name", "elbow", "j3"});
+}
+
+TEST(RobotModelRejects, UnsupportedJointType) {
+  const auto y = edited_robot({}, [](std::string& u) {
+    replace_once(u, "<joint name=\"j3\" type=\"revolute\">", "<joint name=\"j3\" type=\"prismatic\">");
+  });
+  expect_rejected(y, {"joint 'j3'.type", "revolute"});
+}
+
+TEST(RobotModelRejects, BadUrdf) {
+  const auto y = edited_robot({}, [](std::string& u) { u = "<robot name=\"x\"><link name="; });
+  expect_rejected(y, {"not a valid URDF"});
+}
+
+TEST(RobotModelRejects, CutoffAboveNyquist) {
+  const auto y = edited_robot([](YAML::Node& n) { n["sensors"]["velocity_filter"]["cutoff_hz"] = 600.0; });
+  expect_rejected(y, {"sensors.velocity_filter.cutoff_hz", "Nyquist"});
+}
+
+}  // namespace
+}  // namespace jointnet::plant
