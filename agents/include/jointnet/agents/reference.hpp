@@ -1,0 +1,36 @@
+#pragma once
+/// The reference generator: r(k) computed by the agent from a trajectory spec, so references cost
+/// no traffic per tick.
+
+#include <cstdint>
+#include <string>
+
+namespace jointnet::agents {
+
+/// Trajectory kinds. With t(k) = max(k - start_tick, 0) T:
+///   hold:   r = offset
+///   step:   r = offset + amplitude [k >= start_tick]
+///   sine:   r = offset + amplitude sin(2 pi f t)
+///   cosine: r = offset + amplitude cos(2 pi f t)
+/// Sine and cosine are continuous at start_tick (before it they hold their t = 0 value). The
+/// paper's 10 deg (1 - cos) signal of joint 2 is cosine with offset = 0.1745, amplitude = -0.1745.
+enum class ReferenceKind : std::uint8_t { kHold, kStep, kSine, kCosine };
+
+/// A reference spec (a value).
+struct ReferenceSpec {
+  ReferenceKind kind = ReferenceKind::kHold;
+  double amplitude_rad = 0.0;
+  double frequency_hz = 0.0;  ///< sine/cosine only (Hz)
+  double offset_rad = 0.0;
+  double period_s = 0.001;    ///< T (s), > 0
+  std::uint64_t start_tick = 0;
+  std::uint32_t version = 0;  ///< informational (the node ignores older versions)
+};
+
+/// r(k) (rad). Deterministic: the same spec and k give the same bits. Real-time safe.
+double reference_at(const ReferenceSpec& spec, std::uint64_t tick) noexcept;
+
+/// Empty if `spec` is usable, else why not (non-finite numbers, T <= 0, f < 0).
+std::string check_reference(const ReferenceSpec& spec);
+
+}  // namespace jointnet::agents

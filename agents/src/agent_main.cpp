@@ -1,0 +1,38 @@
+// jointnet-agent --joint i [--domain D] [--qos-file F] [--profile P] ...
+// One process, one DDS participant, one joint: reads its joint's state, gains and reference,
+// runs the JointController, publishes the command of every tick and its AgentStatus.
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "agent_node.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"jointnet-agent: the decentralized controller of one joint, as a DDS participant"};
+  jointnet::agents::AgentOptions o;
+  app.add_option("--joint", o.joint, "joint id (1..n)")->required()->check(CLI::Range(1, 65535));
+  app.add_option("--domain", o.domain, "DDS domain id (default $JOINTNET_DOMAIN or 0)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--qos-file", o.qos_file,
+                 "QoS profile XML (default $JOINTNET_QOS_FILE, else deploy/qos/jointnet_qos.xml)");
+  app.add_option("--profile", o.profile, "participant profile (jointnet_default, udp_only, shm_only)");
+  app.add_option("--status-period-ms", o.status_period_ms, "AgentStatus period (ms)")
+      ->check(CLI::Range(1, 60000));
+  app.add_option("--test-delay-us", o.test_delay_us,
+                 "test hook: busy-wait this long after each state is received (us)")
+      ->check(CLI::Range(0, 1000000));
+  bool no_filter = false;
+  app.add_flag("--no-content-filter", no_filter,
+               "test hook: subscribe without the joint_id filter and drop other joints in code");
+  app.add_flag("--quiet", o.quiet, "log only errors");
+  CLI11_PARSE(app, argc, argv);
+  o.content_filter = !no_filter;
+  try {
+    jointnet::dds::Notifier wake;
+    jointnet::dds::ShutdownSignal shutdown(wake);  // before any DDS thread exists
+    return jointnet::agents::run_agent(o, wake, shutdown);
+  } catch (const std::exception& e) {
+    std::cerr << "jointnet-agent: error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,156 @@
+#include "jointnet/agents/joint_controller.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace jointnet::agents {
+
+namespace {
+constexpr const char* kGainNames[5] = {"Kp", "Kd", "Kpm", "Kdm", "Kz"};
+
+std::string num(double x) {
+  std::ostringstream os;
+  os.precision(17);
+  os << x;
+  return os.str();
+}
+}  // namespace
+
+GainsCheck check_gains(const GainsInput& in, std::uint16_t expected_joint) {
+  GainsCheck out;
+  const std::string what = "gains v" + std::to_string(in.version) + " for joint " +
+                           std::to_string(in.joint_id) + ": ";
+  if (in.joint_id != expected_joint) {
+    out.reason = what + "joint id " + std::to_string(in.joint_id) + " is not this agent's joint " +
+                 std::to_string(expected_joint);
+    return out;
+  }
+  if (in.version == 0) {
+    out.reason = what + "version 0 (expected a version > 0)";
+    return out;
+  }
+  if (in.k.size() != 5) {
+    out.reason = what + "got " + std::to_string(in.k.size()) +
+                 " gains, expected exactly 5 [Kp, Kd, Kpm, Kdm, Kz]";
+    return out;
+  }
+  for (std::size_t i = 0; i < 5; ++i) {
+    if (!std::isfinite(in.k[i])) {
+      out.reason = what + "k[" + std::to_string(i) + "] (" + kGainNames[i] + ") = " + num(in.k[i]) +
+                   " is not finite";
+      return out;
+    }
+  }
+  if (!std::isfinite(in.feedforward)) {
+    out.reason = what + "feedforward = " + num(in.feedforward) + " is not finite";
+    return out;
+  }
+  if (!std::isfinite(in.voltage_limit_v) || in.voltage_limit_v <= 0.0) {
+    out.reason = what + "voltage_limit_v = " + num(in.voltage_limit_v) +
+                 " (expected a finite voltage > 0)";
+    return out;
+  }
+  out.ok = true;
+  out.gains.joint_id = in.joint_id;
+  out.gains.version = in.version;
+  for (std::size_t i = 0; i < 5; ++i) out.gains.k[i] = in.k[i];
+  out.gains.feedforward = in.feedforward;
+  out.gains.voltage_limit_v = in.voltage_limit_v;
+  out.gains.integrate_link_position = in.integrate_link_position;
+  return out;
+}
+
+const char* to_string(SwapResult r) noexcept {
+  switch (r) {
+    case SwapResult::kAccepted: return "accepted";
+    case SwapResult::kStaleVersion: return "stale or duplicate version";
+    case SwapResult::kWrongJoint: return "gains for another joint";
+    case SwapResult::kNothingStaged: return "version not staged";
+  }
+  return "unknown";
+}
+
+namespace {
+/// -K x without the integrator term, in a fixed order.
+inline double state_feedback(const Gains& g, const Measurement& m) noexcept {
+  return g.k[0] * m.q + g.k[1] * m.qd + g.k[2] * m.theta + g.k[3] * m.thetad;
+}
+/// v = -(K x) + f Kpm r, with x = [q, qd, theta, thetad, z].
+inline double unsaturated(const Gains& g, const Measurement& m, double z, double r) noexcept {
+  return -(state_feedback(g, m) + g.k[4] * z) + g.feedforward * g.k[2] * r;
+}
+}  // namespace
+
+SwapResult JointController::stage(const Gains& gains, bool bumpless) noexcept {
+  if (gains.joint_id != joint_id_) return SwapResult::kWrongJoint;
+  if (has_active_ && gains.version <= active_.version) return SwapResult::kStaleVersion;
+  if (has_staged_ && gains.version <= staged_.version) return SwapResult::kStaleVersion;
+  staged_ = gains;
+  has_staged_ = true;
+  committed_ = false;
+  staged_bumpless_ = bumpless;
+  return SwapResult::kAccepted;
+}
+
+SwapResult JointController::commit(std::uint32_t version, std::uint64_t activation_tick) noexcept {
+  if (!has_staged_ || staged_.version != version) return SwapResult::kNothingStaged;
+  committed_ = true;
+  activation_tick_ = activation_tick;
+  return SwapResult::kAccepted;
+}
+
+SwapResult JointController::abort(std::uint32_t version) noexcept {
+  if (!has_staged_ || staged_.version != version) return SwapResult::kNothingStaged;
+  has_staged_ = false;
+  committed_ = false;
+  return SwapResult::kAccepted;
+}
+
+SwapResult JointController::activate(const Gains& gains, std::uint64_t activation_tick,
+                                     bool bumpless) noexcept {
+  const SwapResult r = stage(gains, bumpless);
+  if (r != SwapResult::kAccepted) return r;
+  return commit(gains.version, activation_tick);
+}
+
+void JointController::switch_to_staged(const Measurement& m, double r) noexcept {
+  if (has_active_ && staged_bumpless_ && staged_.k[4] != 0.0) {
+    // Bumpless transfer: choose z_new so that v_new(k) = v_old(k):
+    //   -(K'_new x4 + Kz_new z_new) + f_new Kpm_new r = v_old.
+    const double v_old = unsaturated(active_, m, z_, r);
+    z_ = (staged_.feedforward * staged_.k[2] * r - state_feedback(staged_, m) - v_old) /
+         staged_.k[4];
+  }
+  active_ = staged_;
+  has_active_ = true;
+  has_staged_ = false;
+  committed_ = false;
+}
+
+Command JointController::step(const Measurement& m) noexcept {
+  Command c;
+  c.tick = m.tick;
+  const double r = reference_at(reference_, m.tick);
+  c.reference = r;
+  if (has_staged_ && committed_ && m.tick >= activation_tick_) switch_to_staged(m, r);
+  c.integrator = z_;
+  if (!has_active_) {
+    c.flags = kNoGains;
+    return c;
+  }
+  const Gains& g = active_;
+  c.gains_version = g.version;
+  const double v = unsaturated(g, m, z_, r);
+  const double vmax = g.voltage_limit_v;
+  c.v = v;
+  c.u = v > vmax ? vmax : (v < -vmax ? -vmax : v);
+  if (v > vmax || v < -vmax) c.flags |= kSaturated;
+  // Integrator, paper eq. 5, with conditional-integration anti-windup.
+  const double e = r - (g.integrate_link_position ? m.q : m.theta);
+  const double dv = -g.k[4] * e;  // change of v that integrating e would cause
+  const bool winds_up = (v > vmax && dv > 0.0) || (v < -vmax && dv < 0.0);
+  if (!winds_up) z_ += e;
+  return c;
+}
+
+}  // namespace jointnet::agents

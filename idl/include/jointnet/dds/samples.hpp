@@ -1,0 +1,109 @@
+#pragma once
+/// Plain C++ value types of the jointnet topics (idl/jointnet.idl): what the rest of jointnet sees
+/// of DDS. No Fast DDS header is needed to use them; jointnet/dds/topics.hpp converts them to and
+/// from the generated types. Units: SI, rad, V; timestamps are CLOCK_MONOTONIC ns.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace jointnet::dds {
+
+/// JointCommand::flags bits (the IDL constants COMMAND_*).
+inline constexpr std::uint16_t kCommandSaturated = 1;  ///< |v| > V_max, u was clipped
+inline constexpr std::uint16_t kCommandNoGains = 2;    ///< no gains active: u = 0
+
+/// The measured state of one joint at tick k (plant -> agent i).
+struct StateSample {
+  std::uint16_t joint_id = 0;  ///< 1..n
+  std::uint64_t tick = 0;      ///< k
+  double sim_time_s = 0.0;     ///< k T (s)
+  double q = 0.0;              ///< link position (rad)
+  double qd = 0.0;             ///< link velocity (rad/s)
+  double theta = 0.0;          ///< motor position, link side (rad)
+  double thetad = 0.0;         ///< motor velocity, link side (rad/s)
+  std::int64_t publish_ns = 0; ///< plant publish time
+};
+
+/// One joint's command for tick k (agent i -> plant).
+struct CommandSample {
+  std::uint16_t joint_id = 0;
+  std::uint64_t tick = 0;             ///< the tick of the state this answers
+  double u = 0.0;                     ///< voltage (V), saturated to +-V_max
+  double reference = 0.0;             ///< r(k) (rad)
+  double integrator = 0.0;            ///< z(k) that computed u (rad)
+  std::uint32_t gains_version = 0;    ///< version of the gains that computed u (0: none)
+  std::uint16_t flags = 0;            ///< kCommand* bits
+  std::int64_t state_publish_ns = 0;  ///< echoed StateSample::publish_ns
+  std::int64_t receive_ns = 0;        ///< agent received the state
+  std::int64_t publish_ns = 0;        ///< agent published the command
+};
+
+/// How a gains sample is applied (issue 5).
+enum class GainsMode : std::uint8_t {
+  kActivate,  ///< activate at activation_tick (0 or past: at the next tick)
+  kStage      ///< stage only; a GainsCommitSample with the same version activates it
+};
+
+/// One joint's gains (designer -> agent i). k is a vector on purpose: the wire may carry a wrong
+/// length, and the agent must be able to see (and reject) it.
+struct GainsSample {
+  std::uint16_t joint_id = 0;
+  std::uint32_t version = 0;             ///< > 0, increasing
+  std::vector<double> k;                 ///< [Kp, Kd, Kpm, Kdm, Kz], Table I signs
+  double feedforward = 0.0;              ///< f: u_ff = f Kpm r
+  double voltage_limit_v = 24.0;         ///< V_max (V)
+  std::uint64_t activation_tick = 0;
+  GainsMode mode = GainsMode::kActivate;
+  bool integrate_link_position = false;  ///< false: z += r - theta (eq. 5); true: z += r - q
+  bool bumpless = true;                  ///< reset z at the switch so that v is continuous
+};
+
+/// Commit or abort a staged gains version on every joint (designer -> all agents).
+struct GainsCommitSample {
+  std::uint32_t version = 0;
+  std::uint64_t activation_tick = 0;
+  bool abort = false;
+};
+
+/// Reference trajectory kinds; see JointReference in idl/jointnet.idl for r(k).
+enum class ReferenceKind : std::uint8_t { kHold, kStep, kSine, kCosine };
+
+/// One joint's reference spec (launcher/designer -> agent i); the agent computes r(k) itself.
+struct ReferenceSample {
+  std::uint16_t joint_id = 0;
+  std::uint32_t version = 0;
+  ReferenceKind kind = ReferenceKind::kHold;
+  double amplitude_rad = 0.0;
+  double frequency_hz = 0.0;
+  double offset_rad = 0.0;
+  double period_s = 0.001;  ///< T (s)
+  std::uint64_t start_tick = 0;
+};
+
+/// Agent health, as in AgentStatus.
+enum class AgentHealth : std::uint8_t { kStarting, kOk, kSaturated, kFault, kStopping };
+
+/// An agent's status (agent i -> anyone), periodic and on change.
+struct StatusSample {
+  std::uint16_t joint_id = 0;
+  std::uint32_t active_version = 0;
+  std::uint32_t staged_version = 0;
+  std::uint64_t last_tick = 0;
+  AgentHealth health = AgentHealth::kStarting;
+  std::uint64_t states_received = 0;
+  std::uint64_t commands_published = 0;
+  std::uint64_t foreign_samples_dropped = 0;
+  std::uint64_t stale_samples_dropped = 0;
+  std::uint64_t gains_rejected = 0;
+  std::uint64_t saturated_ticks = 0;
+  std::string message;  ///< at most 256 characters on the wire (longer is cut)
+  std::int64_t publish_ns = 0;
+};
+
+/// "starting", "ok", "saturated", "fault", "stopping".
+const char* to_string(AgentHealth health) noexcept;
+/// "hold", "step", "sine", "cosine".
+const char* to_string(ReferenceKind kind) noexcept;
+
+}  // namespace jointnet::dds

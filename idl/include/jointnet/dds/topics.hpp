@@ -1,0 +1,85 @@
+#pragma once
+/// The jointnet topics: name, generated type, value type and XML profile names of each, and the
+/// conversions between the generated types (jointnet::msg::*) and the value types of
+/// jointnet/dds/samples.hpp. Only DDS shells include this header.
+
+#include <jointnet/idl/jointnet.h>
+#include <jointnet/idl/jointnetPubSubTypes.h>
+
+#include "jointnet/dds/samples.hpp"
+
+namespace jointnet::dds {
+
+// --- conversions (one pair per type; to_msg fills every field) -------------------------------
+StateSample from_msg(const msg::JointState& m);
+void to_msg(const StateSample& v, msg::JointState& m);
+CommandSample from_msg(const msg::JointCommand& m);
+void to_msg(const CommandSample& v, msg::JointCommand& m);
+GainsSample from_msg(const msg::JointGains& m);
+void to_msg(const GainsSample& v, msg::JointGains& m);
+GainsCommitSample from_msg(const msg::GainsCommit& m);
+void to_msg(const GainsCommitSample& v, msg::GainsCommit& m);
+ReferenceSample from_msg(const msg::JointReference& m);
+void to_msg(const ReferenceSample& v, msg::JointReference& m);
+StatusSample from_msg(const msg::AgentStatus& m);
+void to_msg(const StatusSample& v, msg::AgentStatus& m);
+
+/// Topic traits: a Writer<T>/Reader<T> (jointnet/dds/participant.hpp) needs
+///   Msg, PubSub (generated), Value (samples.hpp), kName (DDS topic name), kWriterProfile,
+///   kReaderProfile (names in deploy/qos/jointnet_qos.xml), kKeyed (has @key joint_id).
+struct StateTopic {
+  using Msg = msg::JointState;
+  using PubSub = msg::JointStatePubSubType;
+  using Value = StateSample;
+  static constexpr const char* kName = "jointnet_state";
+  static constexpr const char* kWriterProfile = "state_writer";
+  static constexpr const char* kReaderProfile = "state_reader";
+  static constexpr bool kKeyed = true;
+};
+struct CommandTopic {
+  using Msg = msg::JointCommand;
+  using PubSub = msg::JointCommandPubSubType;
+  using Value = CommandSample;
+  static constexpr const char* kName = "jointnet_command";
+  static constexpr const char* kWriterProfile = "command_writer";
+  static constexpr const char* kReaderProfile = "command_reader";
+  static constexpr bool kKeyed = true;
+};
+struct GainsTopic {
+  using Msg = msg::JointGains;
+  using PubSub = msg::JointGainsPubSubType;
+  using Value = GainsSample;
+  static constexpr const char* kName = "jointnet_gains";
+  static constexpr const char* kWriterProfile = "gains_writer";
+  static constexpr const char* kReaderProfile = "gains_reader";
+  static constexpr bool kKeyed = true;
+};
+struct GainsCommitTopic {
+  using Msg = msg::GainsCommit;
+  using PubSub = msg::GainsCommitPubSubType;
+  using Value = GainsCommitSample;
+  static constexpr const char* kName = "jointnet_gains_commit";
+  static constexpr const char* kWriterProfile = "commit_writer";
+  static constexpr const char* kReaderProfile = "commit_reader";
+  static constexpr bool kKeyed = false;
+};
+struct ReferenceTopic {
+  using Msg = msg::JointReference;
+  using PubSub = msg::JointReferencePubSubType;
+  using Value = ReferenceSample;
+  static constexpr const char* kName = "jointnet_reference";
+  static constexpr const char* kWriterProfile = "reference_writer";
+  static constexpr const char* kReaderProfile = "reference_reader";
+  static constexpr bool kKeyed = true;
+};
+struct StatusTopic {
+  using Msg = msg::AgentStatus;
+  using PubSub = msg::AgentStatusPubSubType;
+  using Value = StatusSample;
+  static constexpr const char* kName = "jointnet_status";
+  static constexpr const char* kWriterProfile = "status_writer";
+  static constexpr const char* kReaderProfile = "status_reader";
+  static constexpr bool kKeyed = true;
+};
+
+}  // namespace jointnet::dds

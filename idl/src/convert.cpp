@@ -1,0 +1,172 @@
+// Conversions between the generated types (jointnet::msg) and the value types (jointnet::dds).
+#include <algorithm>
+
+#include "jointnet/dds/topics.hpp"
+
+namespace jointnet::dds {
+
+StateSample from_msg(const msg::JointState& m) {
+  return {m.joint_id(), m.tick(), m.sim_time_s(), m.q(), m.qd(), m.theta(), m.thetad(),
+          m.publish_ns()};
+}
+void to_msg(const StateSample& v, msg::JointState& m) {
+  m.joint_id(v.joint_id);
+  m.tick(v.tick);
+  m.sim_time_s(v.sim_time_s);
+  m.q(v.q);
+  m.qd(v.qd);
+  m.theta(v.theta);
+  m.thetad(v.thetad);
+  m.publish_ns(v.publish_ns);
+}
+
+CommandSample from_msg(const msg::JointCommand& m) {
+  return {m.joint_id(),      m.tick(),          m.u(),          m.reference(),
+          m.integrator(),    m.gains_version(), m.flags(),      m.state_publish_ns(),
+          m.receive_ns(),    m.publish_ns()};
+}
+void to_msg(const CommandSample& v, msg::JointCommand& m) {
+  m.joint_id(v.joint_id);
+  m.tick(v.tick);
+  m.u(v.u);
+  m.reference(v.reference);
+  m.integrator(v.integrator);
+  m.gains_version(v.gains_version);
+  m.flags(v.flags);
+  m.state_publish_ns(v.state_publish_ns);
+  m.receive_ns(v.receive_ns);
+  m.publish_ns(v.publish_ns);
+}
+
+GainsSample from_msg(const msg::JointGains& m) {
+  GainsSample v;
+  v.joint_id = m.joint_id();
+  v.version = m.version();
+  v.k = m.k();
+  v.feedforward = m.feedforward();
+  v.voltage_limit_v = m.voltage_limit_v();
+  v.activation_tick = m.activation_tick();
+  v.mode = m.mode() == msg::GAINS_STAGE ? GainsMode::kStage : GainsMode::kActivate;
+  v.integrate_link_position = m.integrate_link_position();
+  v.bumpless = m.bumpless();
+  return v;
+}
+void to_msg(const GainsSample& v, msg::JointGains& m) {
+  m.joint_id(v.joint_id);
+  m.version(v.version);
+  m.k(v.k);
+  m.feedforward(v.feedforward);
+  m.voltage_limit_v(v.voltage_limit_v);
+  m.activation_tick(v.activation_tick);
+  m.mode(v.mode == GainsMode::kStage ? msg::GAINS_STAGE : msg::GAINS_ACTIVATE);
+  m.integrate_link_position(v.integrate_link_position);
+  m.bumpless(v.bumpless);
+}
+
+GainsCommitSample from_msg(const msg::GainsCommit& m) {
+  return {m.version(), m.activation_tick(), m.abort()};
+}
+void to_msg(const GainsCommitSample& v, msg::GainsCommit& m) {
+  m.version(v.version);
+  m.activation_tick(v.activation_tick);
+  m.abort(v.abort);
+}
+
+namespace {
+ReferenceKind kind_from_msg(msg::ReferenceKind k) {
+  switch (k) {
+    case msg::REFERENCE_STEP: return ReferenceKind::kStep;
+    case msg::REFERENCE_SINE: return ReferenceKind::kSine;
+    case msg::REFERENCE_COSINE: return ReferenceKind::kCosine;
+    case msg::REFERENCE_HOLD: break;
+  }
+  return ReferenceKind::kHold;
+}
+msg::ReferenceKind kind_to_msg(ReferenceKind k) {
+  switch (k) {
+    case ReferenceKind::kStep: return msg::REFERENCE_STEP;
+    case ReferenceKind::kSine: return msg::REFERENCE_SINE;
+    case ReferenceKind::kCosine: return msg::REFERENCE_COSINE;
+    case ReferenceKind::kHold: break;
+  }
+  return msg::REFERENCE_HOLD;
+}
+AgentHealth health_from_msg(msg::AgentHealth h) {
+  switch (h) {
+    case msg::HEALTH_OK: return AgentHealth::kOk;
+    case msg::HEALTH_SATURATED: return AgentHealth::kSaturated;
+    case msg::HEALTH_FAULT: return AgentHealth::kFault;
+    case msg::HEALTH_STOPPING: return AgentHealth::kStopping;
+    case msg::HEALTH_STARTING: break;
+  }
+  return AgentHealth::kStarting;
+}
+msg::AgentHealth health_to_msg(AgentHealth h) {
+  switch (h) {
+    case AgentHealth::kOk: return msg::HEALTH_OK;
+    case AgentHealth::kSaturated: return msg::HEALTH_SATURATED;
+    case AgentHealth::kFault: return msg::HEALTH_FAULT;
+    case AgentHealth::kStopping: return msg::HEALTH_STOPPING;
+    case AgentHealth::kStarting: break;
+  }
+  return msg::HEALTH_STARTING;
+}
+}  // namespace
+
+ReferenceSample from_msg(const msg::JointReference& m) {
+  ReferenceSample v;
+  v.joint_id = m.joint_id();
+  v.version = m.version();
+  v.kind = kind_from_msg(m.kind());
+  v.amplitude_rad = m.amplitude_rad();
+  v.frequency_hz = m.frequency_hz();
+  v.offset_rad = m.offset_rad();
+  v.period_s = m.period_s();
+  v.start_tick = m.start_tick();
+  return v;
+}
+void to_msg(const ReferenceSample& v, msg::JointReference& m) {
+  m.joint_id(v.joint_id);
+  m.version(v.version);
+  m.kind(kind_to_msg(v.kind));
+  m.amplitude_rad(v.amplitude_rad);
+  m.frequency_hz(v.frequency_hz);
+  m.offset_rad(v.offset_rad);
+  m.period_s(v.period_s);
+  m.start_tick(v.start_tick);
+}
+
+StatusSample from_msg(const msg::AgentStatus& m) {
+  StatusSample v;
+  v.joint_id = m.joint_id();
+  v.active_version = m.active_version();
+  v.staged_version = m.staged_version();
+  v.last_tick = m.last_tick();
+  v.health = health_from_msg(m.health());
+  v.states_received = m.states_received();
+  v.commands_published = m.commands_published();
+  v.foreign_samples_dropped = m.foreign_samples_dropped();
+  v.stale_samples_dropped = m.stale_samples_dropped();
+  v.gains_rejected = m.gains_rejected();
+  v.saturated_ticks = m.saturated_ticks();
+  v.message = m.message();
+  v.publish_ns = m.publish_ns();
+  return v;
+}
+void to_msg(const StatusSample& v, msg::AgentStatus& m) {
+  m.joint_id(v.joint_id);
+  m.active_version(v.active_version);
+  m.staged_version(v.staged_version);
+  m.last_tick(v.last_tick);
+  m.health(health_to_msg(v.health));
+  m.states_received(v.states_received);
+  m.commands_published(v.commands_published);
+  m.foreign_samples_dropped(v.foreign_samples_dropped);
+  m.stale_samples_dropped(v.stale_samples_dropped);
+  m.gains_rejected(v.gains_rejected);
+  m.saturated_ticks(v.saturated_ticks);
+  m.message(v.message.substr(0, std::min<std::size_t>(v.message.size(), 256)));
+  m.publish_ns(v.publish_ns);
+}
+
+}  // namespace jointnet::dds

@@ -1,0 +1,26 @@
+#include "jointnet/dds/samples.hpp"
+
+namespace jointnet::dds {
+
+const char* to_string(AgentHealth health) noexcept {
+  switch (health) {
+    case AgentHealth::kStarting: return "starting";
+    case AgentHealth::kOk: return "ok";
+    case AgentHealth::kSaturated: return "saturated";
+    case AgentHealth::kFault: return "fault";
+    case AgentHealth::kStopping: return "stopping";
+  }
+  return "unknown";
+}
+
+const char* to_string(ReferenceKind kind) noexcept {
+  switch (kind) {
+    case ReferenceKind::kHold: return "hold";
+    case ReferenceKind::kStep: return "step";
+    case ReferenceKind::kSine: return "sine";
+    case ReferenceKind::kCosine: return "cosine";
+  }
+  return "unknown";
+}
+
+}  // namespace jointnet::dds
