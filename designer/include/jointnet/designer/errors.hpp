@@ -1,0 +1,33 @@
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "jointnet/plant/errors.hpp"
+
+namespace jointnet::designer {
+
+/// Bad user input to the designer (weights, dimensions, options, gains files). The same type as
+/// the plant's, so callers catch one type for every configuration mistake.
+using ConfigError = plant::ConfigError;
+
+/// The design problem is well formed but has no solution: the LMI is infeasible (e.g. δ too
+/// small for the plant), or the model is not stabilizable, so no gain exists.
+class InfeasibleError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A numerical solver failed. `code()` is the solver's own return code (CSDP's easy_sdp return
+/// value 1..9, CSDP's exit status 205/206 when it called exit(), or -signal if it crashed), and
+/// the message carries the solver's own words.
+class SolverError : public std::runtime_error {
+ public:
+  SolverError(const std::string& what, int code) : std::runtime_error(what), code_(code) {}
+  int code() const noexcept { return code_; }
+
+ private:
+  int code_;
+};
+
+}  // namespace jointnet::designer

@@ -1,0 +1,304 @@
+#include "jointnet/designer/lmi_design.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <sstream>
+
+#include "csdp_runner.hpp"
+#include "jointnet/designer/analysis.hpp"
+#include "jointnet/designer/errors.hpp"
+#include "jointnet/designer/riccati.hpp"
+
+namespace jointnet::designer {
+namespace {
+
+using detail::SdpEntry;
+
+enum class VarKind { kP, kY, kX };
+struct Var {
+  VarKind kind;
+  int r;  // P: row state; Y: input; X: row
+  int s;  // P: col state (r <= s); Y: state; X: col (r <= s)
+};
+
+double min_eig_rel(const Eigen::MatrixXd& M) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (M + M.transpose()),
+                                                    Eigen::EigenvaluesOnly);
+  const double scale = std::max(es.eigenvalues().cwiseAbs().maxCoeff(), 1e-300);
+  return es.eigenvalues().minCoeff() / scale;
+}
+
+// Adds the upper triangle of the symmetric matrix u e_sᵀ + e_s uᵀ (scaled) at offset (off, off).
+void add_sym_outer(std::vector<SdpEntry>& out, int block, int off, const Eigen::VectorXd& u,
+                   int s, double scale) {
+  for (int k = 0; k < u.size(); ++k) {
+    const double v = scale * u(k);
+    if (v == 0.0) continue;
+    if (k < s) out.push_back({block, off + k, off + s, v});
+    else if (k > s) out.push_back({block, off + s, off + k, v});
+    else out.push_back({block, off + s, off + s, 2.0 * v});
+  }
+}
+
+// Adds the column vector u at rows [row_off, ...) of column `col` (an off-diagonal block entry,
+// always in the upper triangle).
+void add_column(std::vector<SdpEntry>& out, int block, int row_off, int col,
+                const Eigen::VectorXd& u, double scale) {
+  for (int k = 0; k < u.size(); ++k) {
+    const double v = scale * u(k);
+    if (v != 0.0) out.push_back({block, row_off + k, col, v});
+  }
+}
+
+Eigen::MatrixXd sqrtm_spd(const Eigen::MatrixXd& R) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(R);
+  return es.eigenvectors() * es.eigenvalues().cwiseSqrt().asDiagonal() *
+         es.eigenvectors().transpose();
+}
+
+}  // namespace
+
+std::string csdp_status_text(int code) {
+  switch (code) {
+    case 0: return "Success: SDP solved";
+    case 1: return "Success: SDP is primal infeasible";
+    case 2: return "Success: SDP is dual infeasible";
+    case 3: return "Partial Success: SDP solved with reduced accuracy";
+    case 4: return "Failure: maximum iterations reached";
+    case 5: return "Failure: stuck at edge of primal feasibility";
+    case 6: return "Failure: stuck at edge of dual feasibility";
+    case 7: return "Failure: lack of progress";
+    case 8: return "Failure: X, Z, or O was singular";
+    case 9: return "Failure: detected NaN or Inf values";
+    default: return "Failure: return code " + std::to_string(code);
+  }
+}
+
+int lmi_decision_variables(int n, LmiStructure structure) {
+  const int N = kStatesPerJoint * n;
+  const int x = n * (n + 1) / 2;
+  if (structure == LmiStructure::kDecentralized) return n * 15 + n * 5 + x;
+  return N * (N + 1) / 2 + n * N + x;
+}
+
+LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options) {
+  const int n = model.num_joints;
+  const int N = model.num_states();
+  if (n < 1 || model.A.rows() != N || model.A.cols() != N || model.B.rows() != N ||
+      model.B.cols() != n || model.A_minus_I.rows() != N || model.Q.rows() != N ||
+      model.R.rows() != n) {
+    throw ConfigError("design_lmi: the augmented model has inconsistent dimensions");
+  }
+  if (!(model.period_s > 0.0) || !(model.beta > 0.0) ||
+      !(model.delta > 0.0 && model.delta <= 1.0)) {
+    std::ostringstream os;
+    os << "design_lmi: need T > 0, beta > 0, delta in (0, 1]; got T = " << model.period_s
+       << ", beta = " << model.beta << ", delta = " << model.delta;
+    throw ConfigError(os.str());
+  }
+  if (options.max_iterations < 1 || !(options.tolerance > 0.0) || !(options.timeout_s > 0.0)) {
+    throw ConfigError("design_lmi: max_iterations, tolerance and timeout_s must be positive");
+  }
+  const bool decentralized = options.structure == LmiStructure::kDecentralized;
+
+  // --- Scaling: x = S x̂ and the objective divided by J0. -----------------------------------
+  Eigen::VectorXd S = options.state_scaling;
+  double J0 = options.objective_scale;
+  if (S.size() == 0 || !(J0 > 0.0)) {
+    const DareResult lqr = solve_dare(model.A, model.B, model.Q, model.R);
+    const Eigen::MatrixXd Acl = model.A - model.B * lqr.K;
+    const Eigen::MatrixXd Pc =
+        solve_discrete_lyapunov(Acl, model.beta * Eigen::MatrixXd::Identity(N, N));
+    if (S.size() == 0) S = Pc.diagonal().cwiseMax(1e-300).cwiseSqrt();
+    if (!(J0 > 0.0)) J0 = (model.Q * Pc).trace() + (model.R * lqr.K * Pc * lqr.K.transpose()).trace();
+  }
+  if (S.size() != N || !S.allFinite() || !(S.minCoeff() > 0.0)) {
+    throw ConfigError("design_lmi: state_scaling must have " + std::to_string(N) +
+                      " finite positive entries");
+  }
+  const Eigen::VectorXd Si = S.cwiseInverse();
+  const double h = model.period_s;
+  const double sh = std::sqrt(h);
+  const double delta = model.delta;
+  // Ã = (A/δ − I) and B̃ = B/δ in scaled coordinates, without forming A − I by cancellation.
+  Eigen::MatrixXd At = Si.asDiagonal() * model.A_minus_I * S.asDiagonal();
+  At.diagonal().array() += (1.0 - delta);
+  At /= delta;
+  const Eigen::MatrixXd Bt = Si.asDiagonal() * model.B / delta;
+  const Eigen::MatrixXd Qs = S.asDiagonal() * model.Q * S.asDiagonal();
+  const Eigen::VectorXd W = model.beta * Si.cwiseAbs2();
+  const Eigen::MatrixXd Rh = sqrtm_spd(model.R);
+
+  // --- Decision variables. --------------------------------------------------------------------
+  std::vector<Var> vars;
+  if (decentralized) {
+    for (int j = 0; j < n; ++j) {
+      for (int a = 0; a < kStatesPerJoint; ++a) {
+        for (int b = a; b < kStatesPerJoint; ++b) {
+          vars.push_back({VarKind::kP, per_joint_index(j, a), per_joint_index(j, b)});
+        }
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      for (int c = 0; c < kStatesPerJoint; ++c) vars.push_back({VarKind::kY, i, per_joint_index(i, c)});
+    }
+  } else {
+    for (int r = 0; r < N; ++r) {
+      for (int s = r; s < N; ++s) vars.push_back({VarKind::kP, r, s});
+    }
+    for (int i = 0; i < n; ++i) {
+      for (int s = 0; s < N; ++s) vars.push_back({VarKind::kY, i, s});
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int j = i; j < n; ++j) vars.push_back({VarKind::kX, i, j});
+  }
+  const int k = static_cast<int>(vars.size());
+
+  // --- The SDP: block 0 = LMI (14) transformed, block 1 = LMI (19). -------------------------
+  // (14) after the congruence L = [[I/√h, −I/√h], [0, I]]:
+  //   [[(−βI − ÃP − PÃᵀ + B̃Y + YᵀB̃ᵀ)/h, (ÃP − B̃Y)/√h], [·, P]] ⪰ 0.
+  detail::SdpProblem prob;
+  prob.block_sizes = {2 * N, n + N};
+  for (int r = 0; r < N; ++r) prob.F0.push_back({0, r, r, -W(r) / h});
+  prob.F.resize(static_cast<std::size_t>(k));
+  prob.c = Eigen::VectorXd::Zero(k);
+  for (int v = 0; v < k; ++v) {
+    const Var& var = vars[static_cast<std::size_t>(v)];
+    auto& f = prob.F[static_cast<std::size_t>(v)];
+    if (var.kind == VarKind::kP) {
+      const int r = var.r, s = var.s;
+      // E = e_r e_sᵀ + e_s e_rᵀ (or e_r e_rᵀ):  ÃE = Ã(:,r) e_sᵀ + Ã(:,s) e_rᵀ.
+      if (r == s) {
+        add_sym_outer(f, 0, 0, At.col(r), r, -1.0 / h);
+        add_column(f, 0, 0, N + r, At.col(r), 1.0 / sh);
+        f.push_back({0, N + r, N + r, 1.0});
+        f.push_back({1, n + r, n + r, 1.0});
+        prob.c(v) = Qs(r, r) / J0;
+      } else {
+        add_sym_outer(f, 0, 0, At.col(r), s, -1.0 / h);
+        add_sym_outer(f, 0, 0, At.col(s), r, -1.0 / h);
+        add_column(f, 0, 0, N + s, At.col(r), 1.0 / sh);
+        add_column(f, 0, 0, N + r, At.col(s), 1.0 / sh);
+        f.push_back({0, N + r, N + s, 1.0});
+        f.push_back({1, n + r, n + s, 1.0});
+        prob.c(v) = 2.0 * Qs(r, s) / J0;
+      }
+    } else if (var.kind == VarKind::kY) {
+      const int i = var.r, s = var.s;
+      add_sym_outer(f, 0, 0, Bt.col(i), s, 1.0 / h);
+      add_column(f, 0, 0, N + s, Bt.col(i), -1.0 / sh);
+      add_column(f, 1, 0, n + s, Rh.col(i), 1.0);
+    } else {
+      f.push_back({1, var.r, var.s, 1.0});
+      prob.c(v) = (var.r == var.s ? 1.0 : 0.0) / J0;
+    }
+  }
+
+  detail::CsdpParams params;
+  params.tolerance = options.tolerance;
+  params.max_iterations = options.max_iterations;
+  params.timeout_s = options.timeout_s;
+  const detail::SdpSolution sol = detail::solve_sdp_csdp(prob, params);
+
+  LmiResult res;
+  res.info.decision_variables = k;
+  res.info.solver_code = sol.code;
+  res.info.solver_status = csdp_status_text(sol.code);
+  res.info.iterations = sol.iterations;
+  res.info.solve_ms = sol.solve_ms;
+  res.info.primal_objective = sol.primal_objective;
+  res.info.dual_objective = sol.dual_objective;
+  res.info.solver_output = sol.output;
+
+  if (sol.code == 2 || sol.code == 1) {
+    std::ostringstream os;
+    os << "the LMI design is infeasible: CSDP returned " << sol.code << " (\""
+       << csdp_status_text(sol.code) << "\"): no "
+       << (decentralized ? "decentralized " : "") << "gain keeps the closed-loop eigenvalues "
+       << "inside the disc of radius delta = " << delta << " with these weights";
+    throw InfeasibleError(os.str());
+  }
+  if (sol.code != 0 && !(sol.code == 3 && options.accept_reduced_accuracy)) {
+    std::ostringstream os;
+    os << "CSDP failed with return code " << sol.code << " (\"" << csdp_status_text(sol.code)
+       << "\") after " << sol.iterations << " iterations; no gain was produced";
+    throw SolverError(os.str(), sol.code);
+  }
+
+  // --- Recover P̂, Ŷ, X and the gain. ----------------------------------------------------------
+  Eigen::MatrixXd Ph = Eigen::MatrixXd::Zero(N, N);
+  Eigen::MatrixXd Yh = Eigen::MatrixXd::Zero(n, N);
+  Eigen::MatrixXd X = Eigen::MatrixXd::Zero(n, n);
+  for (int v = 0; v < k; ++v) {
+    const Var& var = vars[static_cast<std::size_t>(v)];
+    const double y = sol.y(v);
+    if (var.kind == VarKind::kP) {
+      Ph(var.r, var.s) = y;
+      Ph(var.s, var.r) = y;
+    } else if (var.kind == VarKind::kY) {
+      Yh(var.r, var.s) = y;
+    } else {
+      X(var.r, var.s) = y;
+      X(var.s, var.r) = y;
+    }
+  }
+  Eigen::MatrixXd Kh = Eigen::MatrixXd::Zero(n, N);
+  if (decentralized) {
+    for (int i = 0; i < n; ++i) {
+      const int o = kStatesPerJoint * i;
+      const Eigen::MatrixXd Pb = Ph.block(o, o, kStatesPerJoint, kStatesPerJoint);
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(Pb);
+      Kh.block(i, o, 1, kStatesPerJoint) =
+          ldlt.solve(Yh.block(i, o, 1, kStatesPerJoint).transpose()).transpose();
+    }
+  } else {
+    Kh = Ph.ldlt().solve(Yh.transpose()).transpose();
+  }
+  res.K = Kh * Si.asDiagonal();
+  res.P = S.asDiagonal() * Ph * S.asDiagonal();
+  res.Y = Yh * S.asDiagonal();
+  res.X = X;
+  res.objective = (model.Q * res.P).trace() + X.trace();
+
+  // --- Verify. --------------------------------------------------------------------------------
+  {
+    Eigen::MatrixXd M(2 * N, 2 * N);
+    const Eigen::MatrixXd G = model.A * res.P - model.B * res.Y;
+    M.topLeftCorner(N, N) = res.P - model.beta * Eigen::MatrixXd::Identity(N, N);
+    M.topRightCorner(N, N) = G / delta;
+    M.bottomLeftCorner(N, N) = G.transpose() / delta;
+    M.bottomRightCorner(N, N) = res.P;
+    res.info.lmi14_min_eig_rel = min_eig_rel(M);
+    Eigen::MatrixXd Ms(2 * N, 2 * N);
+    Ms.topLeftCorner(N, N) = (-Eigen::MatrixXd(W.asDiagonal()) - At * Ph - Ph * At.transpose() +
+                              Bt * Yh + Yh.transpose() * Bt.transpose()) / h;
+    Ms.topRightCorner(N, N) = (At * Ph - Bt * Yh) / sh;
+    Ms.bottomLeftCorner(N, N) = Ms.topRightCorner(N, N).transpose();
+    Ms.bottomRightCorner(N, N) = Ph;
+    res.info.scaled_lmi14_min_eig_rel = min_eig_rel(Ms);
+    Eigen::MatrixXd M19(n + N, n + N);
+    M19.topLeftCorner(n, n) = X;
+    M19.topRightCorner(n, N) = Rh * res.Y;
+    M19.bottomLeftCorner(N, n) = (Rh * res.Y).transpose();
+    M19.bottomRightCorner(N, N) = res.P;
+    res.info.lmi19_min_eig_rel = min_eig_rel(M19);
+  }
+  res.info.spectral_radius = spectral_radius(model, res.K);
+  const double tol = options.verify_tol;
+  if (!(res.info.scaled_lmi14_min_eig_rel >= -tol) || !(res.info.lmi19_min_eig_rel >= -tol) ||
+      !(res.info.lmi14_min_eig_rel >= -tol) || !(res.info.spectral_radius < delta) ||
+      !res.K.allFinite()) {
+    std::ostringstream os;
+    os << "the CSDP answer (code " << sol.code << ", \"" << csdp_status_text(sol.code)
+       << "\") failed verification: min eig/norm of LMI (14) = " << res.info.lmi14_min_eig_rel
+       << " (solver form " << res.info.scaled_lmi14_min_eig_rel << "), of LMI (19) = "
+       << res.info.lmi19_min_eig_rel << " (need >= " << -tol << "), closed-loop spectral radius "
+       << res.info.spectral_radius << " (need < delta = " << delta << ")";
+    throw SolverError(os.str(), sol.code == 0 ? 100 : sol.code);
+  }
+  return res;
+}
+
+}  // namespace jointnet::designer

@@ -1,0 +1,3 @@
+# Tests of jointnet::designer (issue 3).
+jointnet_unit_test(NAME designer_arm_test SOURCES unit/designer_arm_test.cpp
+                   LIBS jointnet::designer)
