@@ -12,6 +12,7 @@ packages=(
   libsundials-dev          # SUNDIALS 6.4 (CVODE)
   libsdp-dev               # CSDP, the SDP solver used by the designer
   liburdfdom-dev           # URDF parsing
+  libtinyxml-dev           # URDF pre-validation (urdfdom's own XML parser)
   liborocos-kdl-dev        # Orocos KDL (rigid-body kinematics and dynamics)
   libyaml-cpp-dev          # robot descriptions, gains files, experiments
   libcli11-dev             # command line

@@ -13,7 +13,7 @@ target_include_directories(jointnet_plant PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
                                                  $<INSTALL_INTERFACE:include>)
 target_link_libraries(jointnet_plant
   PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES}
-  PRIVATE yaml-cpp ${urdfdom_LIBRARIES} SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
+  PRIVATE yaml-cpp ${urdfdom_LIBRARIES} tinyxml SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunlinsoldense_shared SUNDIALS::sunmatrixdense_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared jointnet_warnings)
 target_include_directories(jointnet_plant SYSTEM PUBLIC ${orocos_kdl_INCLUDE_DIRS}

@@ -24,8 +24,8 @@ struct SimulateArgs {
   std::string out;
   std::string initial = "equilibrium";
   bool ideal_sensors = false;
-  double rtol = 1e-9;
-  double atol = 1e-11;
+  double rtol = 1e-8;
+  double atol = 1e-10;
   std::string method = "adams";
   bool quiet = false;
 };

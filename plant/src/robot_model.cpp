@@ -11,6 +11,7 @@
 #include <kdl/segment.hpp>
 #include <set>
 #include <sstream>
+#include <tinyxml.h>
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -150,6 +151,38 @@ KDL::RigidBodyInertia to_kdl_inertia(const std::filesystem::path& urdf,
   return KDL::RigidBodyInertia(in.mass, origin.p, in_link);
 }
 
+// urdfdom reads "nan" or "1e400" into a number without complaint (a mass of "nan" becomes 0), so
+// every numeric attribute is checked first, with the element it sits in.
+void check_numeric_attributes(const std::filesystem::path& urdf, const TiXmlElement* e,
+                              const std::string& owner) {
+  static const std::set<std::string> kNumeric{"value", "xyz", "rpy", "ixx", "ixy", "ixz",
+                                              "iyy", "iyz", "izz", "lower", "upper",
+                                              "effort", "velocity", "damping", "friction"};
+  std::string here = owner;
+  if (const char* name = e->Attribute("name"); name && (e->ValueStr() == "link" || e->ValueStr() == "joint")) {
+    here = e->ValueStr() + " '" + name + "'";
+  }
+  for (const TiXmlAttribute* a = e->FirstAttribute(); a; a = a->Next()) {
+    if (!kNumeric.count(a->Name())) continue;
+    std::istringstream tokens(a->Value());
+    std::string tok;
+    while (tokens >> tok) {
+      char* end = nullptr;
+      const double v = std::strtod(tok.c_str(), &end);
+      const std::string field = here + "." + e->ValueStr() + "." + a->Name();
+      if (end != tok.c_str() + tok.size()) {
+        fail(urdf, field, "'" + std::string(a->Value()) + "' is not a number");
+      }
+      if (!std::isfinite(v)) {
+        fail(urdf, field, "value '" + std::string(a->Value()) + "' is not a finite number");
+      }
+    }
+  }
+  for (const TiXmlElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
+    check_numeric_attributes(urdf, c, here);
+  }
+}
+
 struct ParsedUrdf {
   KDL::Chain chain;
   std::vector<std::string> joint_names;  // movable joints in chain order
@@ -160,6 +193,15 @@ ParsedUrdf parse_urdf(const std::filesystem::path& urdf) {
   std::ifstream in(urdf);
   std::stringstream ss;
   ss << in.rdbuf();
+  {
+    TiXmlDocument doc;
+    doc.Parse(ss.str().c_str());
+    if (doc.Error()) {
+      fail(urdf, "<document>", std::string("not a valid URDF (XML error: ") + doc.ErrorDesc() +
+                                   " at line " + std::to_string(doc.ErrorRow()) + ")");
+    }
+    if (const auto* root_el = doc.RootElement()) check_numeric_attributes(urdf, root_el, "robot");
+  }
   const auto model = urdf::parseURDF(ss.str());
   if (!model) fail(urdf, "<document>", "not a valid URDF (urdfdom could not parse it)");
   auto root = model->getRoot();

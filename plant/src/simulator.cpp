@@ -97,6 +97,8 @@ Simulator::Simulator(const RobotModel& model, const Eigen::VectorXd& x0,
   check(CVodeSetUserData(c.mem, this), "CVodeSetUserData");
   check(CVodeSStolerances(c.mem, options.rtol, options.atol), "CVodeSStolerances");
   check(CVodeSetMaxNumSteps(c.mem, options.max_steps_per_advance), "CVodeSetMaxNumSteps");
+  if (options.initial_step_s > 0.0) check(CVodeSetInitStep(c.mem, options.initial_step_s), "CVodeSetInitStep");
+  if (options.max_order > 0) check(CVodeSetMaxOrd(c.mem, options.max_order), "CVodeSetMaxOrd");
   if (bdf) {
     c.J = SUNDenseMatrix(4 * n_, 4 * n_, c.ctx);
     c.ls = SUNLinSol_Dense(c.y, c.J, c.ctx);
@@ -131,6 +133,7 @@ void Simulator::reset(const Eigen::VectorXd& x0, double t0) {
   x_ = x0;
   t_ = t0;
   std::memcpy(N_VGetArrayPointer(cv_->y), x_.data(), sizeof(double) * static_cast<std::size_t>(4 * n_));
+  accumulate_stats();
   check(CVodeReInit(cv_->mem, t_, cv_->y), "CVodeReInit");
   input_valid_ = false;
 }
@@ -148,6 +151,7 @@ SimStatus Simulator::advance(const Eigen::VectorXd& u, double duration_s) noexce
     u_(i) = v;
   }
   if (changed && options_.reinit_on_input_change && input_valid_) {
+    accumulate_stats();  // CVodeReInit zeroes CVODE's counters
     const int f = CVodeReInit(c.mem, t_, c.y);
     if (f < 0) return {f, CVodeGetReturnFlagName(f)};
     ++reinits_;
@@ -167,11 +171,26 @@ SimStatus Simulator::advance(const Eigen::VectorXd& u, double duration_s) noexce
   return {flag, flag == CV_TSTOP_RETURN ? "CV_TSTOP_RETURN" : "CV_SUCCESS"};
 }
 
-SimulatorStats Simulator::stats() const {
+SimulatorStats Simulator::current_cvode_stats() const {
   SimulatorStats s;
   CVodeGetNumSteps(cv_->mem, &s.steps);
   CVodeGetNumRhsEvals(cv_->mem, &s.rhs_evals);
   if (options_.method == IntegrationMethod::kBdf) CVodeGetNumJacEvals(cv_->mem, &s.jac_evals);
+  return s;
+}
+
+void Simulator::accumulate_stats() noexcept {
+  const auto s = current_cvode_stats();
+  past_.steps += s.steps;
+  past_.rhs_evals += s.rhs_evals;
+  past_.jac_evals += s.jac_evals;
+}
+
+SimulatorStats Simulator::stats() const {
+  SimulatorStats s = current_cvode_stats();
+  s.steps += past_.steps;
+  s.rhs_evals += past_.rhs_evals;
+  s.jac_evals += past_.jac_evals;
   s.reinits = reinits_;
   return s;
 }

@@ -150,7 +150,11 @@ TEST(RobotModelRejects, NaNAndInfinity) {
   const auto w = edited_robot({}, [](std::string& u) {
     replace_once(u, "<mass value=\"3.3268\"/>", "<mass value=\"nan\"/>");
   });
-  expect_rejected(w, {"compact_arm.urdf", "link 'link3'.inertial", "not a finite number"});
+  expect_rejected(w, {"compact_arm.urdf", "link 'link3'.mass.value", "nan", "not a finite number"});
+  const auto v = edited_robot({}, [](std::string& u) {
+    replace_once(u, "<origin xyz=\"0.09596 0 -0.43043\"", "<origin xyz=\"0.09596 inf -0.43043\"");
+  });
+  expect_rejected(v, {"joint 'j4'.origin.xyz", "not a finite number"});
 }
 
 TEST(RobotModelRejects, NonNumeric) {
@@ -199,7 +203,7 @@ TEST(RobotModelRejects, UnsupportedJointType) {
 
 TEST(RobotModelRejects, BadUrdf) {
   const auto y = edited_robot({}, [](std::string& u) { u = "<robot name=\"x\"><link name="; });
-  expect_rejected(y, {"not a valid URDF"});
+  expect_rejected(y, {"not a valid URDF", "XML error"});
 }
 
 TEST(RobotModelRejects, CutoffAboveNyquist) {

@@ -22,14 +22,17 @@ enum class JacobianKind {
 };
 
 struct SimulatorOptions {
-  double rtol = 1e-9;    ///< CVODE relative tolerance
-  double atol = 1e-11;   ///< CVODE absolute tolerance (rad, rad/s)
+  double rtol = 1e-8;    ///< CVODE relative tolerance
+  double atol = 1e-10;   ///< CVODE absolute tolerance (rad, rad/s)
   IntegrationMethod method = IntegrationMethod::kAdams;
   JacobianKind jacobian = JacobianKind::kLinearized;
   /// Restart CVODE (CVodeReInit) whenever the held input changes: the right-hand side is
   /// discontinuous there, so the multistep history is not carried across it.
   bool reinit_on_input_change = true;
   long max_steps_per_advance = 20000;  ///< CVodeSetMaxNumSteps
+  /// First step after each (re)start (CVodeSetInitStep); 0 lets CVODE estimate it.
+  double initial_step_s = 0.0;
+  int max_order = 0;  ///< CVodeSetMaxOrd; 0 keeps CVODE's default (12 Adams, 5 BDF)
   bool saturate = true;  ///< clamp each u_i to ±V_max,i before applying it (plant-side limit)
 };
 
@@ -82,6 +85,8 @@ class Simulator {
 
  private:
   struct Cvode;
+  SimulatorStats current_cvode_stats() const;
+  void accumulate_stats() noexcept;
 
   const RobotModel* model_;
   int n_;
@@ -91,6 +96,7 @@ class Simulator {
   double t_ = 0.0;
   bool input_valid_ = false;
   long reinits_ = 0;
+  SimulatorStats past_;  // counters of the CVODE runs before the last CVodeReInit
   std::unique_ptr<Cvode> cv_;
 };
 
