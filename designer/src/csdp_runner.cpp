@@ -175,9 +175,12 @@ bool write_all(int fd, const void* data, std::size_t size) {
 
   struct blockmatrix X, Z;
   double* y = nullptr;
+  const double build_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   double pobj = 0.0, dobj = 0.0;
   initsoln(n, k, C, a, constraints, &X, &y, &Z);
   const int ret = easy_sdp(n, k, C, a, constraints, 0.0, &X, &y, &Z, &pobj, &dobj);
+  std::printf("jointnet: CSDP data built in %.3f ms\n", build_ms);
   std::fflush(stdout);
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -349,6 +352,7 @@ SdpSolution solve_sdp_csdp(const SdpProblem& problem, const CsdpParams& params) 
   std::memcpy(&h, data.data(), sizeof h);
   sol.code = h.code;
   sol.primal_objective = h.pobj;
+  sol.child_ms = h.child_ms;
   sol.dual_objective = h.dobj;
   sol.y.resize(k);
   std::memcpy(sol.y.data(), data.data() + sizeof h, sizeof(double) * static_cast<std::size_t>(k));

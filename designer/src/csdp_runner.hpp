@@ -37,6 +37,7 @@ struct SdpSolution {
   double dual_objective = 0.0;
   int iterations = 0;
   double solve_ms = 0.0;   ///< wall time from fork to the child's exit
+  double child_ms = 0.0;   ///< time inside the child (data structures + easy_sdp)
   std::string output;      ///< CSDP's stdout
 };
 

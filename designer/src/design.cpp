@@ -30,6 +30,9 @@ Design design_gains(const AugmentedModel& model, Structure structure, LmiOptions
   d.structure = structure;
   const auto t0 = std::chrono::steady_clock::now();
   d.lqr = solve_dare(model.A, model.B, model.Q, model.R);
+  d.lqr_delta = model.delta == 1.0
+                    ? d.lqr
+                    : solve_dare(model.A / model.delta, model.B / model.delta, model.Q, model.R);
   d.lqr_solve_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (structure == Structure::kLqr) {

@@ -208,6 +208,7 @@ LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options) {
   res.info.solver_status = csdp_status_text(sol.code);
   res.info.iterations = sol.iterations;
   res.info.solve_ms = sol.solve_ms;
+  res.info.csdp_ms = sol.child_ms;
   res.info.primal_objective = sol.primal_objective;
   res.info.dual_objective = sol.dual_objective;
   res.info.solver_output = sol.output;

@@ -9,6 +9,7 @@
 #include "jointnet/designer/design.hpp"
 #include "jointnet/designer/errors.hpp"
 #include "jointnet/designer/gains_file.hpp"
+#include "jointnet/designer/riccati.hpp"
 #include "jointnet/plant/robot_model.hpp"
 
 namespace jd = jointnet::designer;
@@ -61,6 +62,110 @@ TEST(DesignerArm, ReproducesTableIWithinThreePercent) {
       // Table I is printed to 2 decimals: allow 3% or half a unit of its last digit.
       EXPECT_LE(std::abs(ours - paper), std::max(0.03 * std::abs(paper), 0.005))
           << "joint " << i + 1 << " gain " << c << ": ours " << ours << ", paper " << paper;
+    }
+  }
+}
+
+TEST(DesignerArm, DecentralizedGainIsExactlyBlockDiagonal) {
+  const auto& K = arm().decentralized.K;
+  for (int i = 0; i < K.rows(); ++i) {
+    for (int c = 0; c < K.cols(); ++c) {
+      if (c / jd::kStatesPerJoint != i) {
+        EXPECT_EQ(K(i, c), 0.0) << "K(" << i << ", " << c << ")";
+      } else {
+        EXPECT_NE(K(i, c), 0.0) << "K(" << i << ", " << c << ")";
+      }
+    }
+  }
+}
+
+TEST(DesignerArm, StableWithinDeltaAndCostsAtLeastTheLqr) {
+  const auto& d = arm().decentralized;
+  const auto& m = arm().model;
+  EXPECT_LT(d.analysis.spectral_radius, m.delta);
+  EXPECT_LT(d.lmi->info.spectral_radius, m.delta);
+  // The LQR is the minimum H2 cost over all gains; the decentralized gain cannot beat it.
+  EXPECT_GE(d.analysis.h2_cost, d.analysis.lqr_h2_cost);
+  EXPECT_GE(d.analysis.cost_ratio, 1.0);
+  // The LMI objective bounds the true H2 cost from above (P ⪰ P_true); with P block-diagonal
+  // the bound is not tight.
+  EXPECT_GE(d.lmi->objective, d.analysis.h2_cost * (1.0 - 1e-6));
+  std::cout << "LMI objective " << d.lmi->objective << ", H2 " << d.analysis.h2_cost << ", LQR H2 "
+            << d.analysis.lqr_h2_cost << ", ratio " << d.analysis.cost_ratio << ", rho "
+            << d.analysis.spectral_radius << ", iterations " << d.lmi->info.iterations
+            << ", solve " << d.lmi->info.solve_ms << " ms, LMI14 " << d.lmi->info.lmi14_min_eig_rel
+            << " (scaled " << d.lmi->info.scaled_lmi14_min_eig_rel << "), LMI19 "
+            << d.lmi->info.lmi19_min_eig_rel << "\n";
+}
+
+TEST(DesignerArm, IntegratorGainFollowsSqrtQzOverR) {
+  // With the integrator weight q_z = 0.5 and r_i = (2, 4, 4, 2), Kz_i ≈ −sqrt(q_z / r_i):
+  // the paper's −0.5 / −0.35 pattern.
+  const auto& m = arm().model;
+  const auto& K = arm().decentralized.K;
+  for (int i = 0; i < 4; ++i) {
+    const int z = jd::per_joint_index(i, 4);
+    const double expected = -std::sqrt(m.Q(z, z) / m.R(i, i));
+    EXPECT_NEAR(K(i, z), expected, 0.05 * std::abs(expected)) << "joint " << i + 1;
+  }
+}
+
+TEST(DesignerArm, CentralizedLmiEqualsDare) {
+  const auto& m = arm().model;
+  const auto c = jd::design_gains(m, jd::Structure::kCentralizedLmi);
+  ASSERT_TRUE(c.lmi.has_value());
+  EXPECT_EQ(c.lmi->info.decision_variables, jd::lmi_decision_variables(4, jd::LmiStructure::kCentralized));
+  EXPECT_EQ(c.lmi->info.decision_variables, 300);
+  // The paper: without structure the LMI solution is the discrete LQR. With δ < 1 the disc
+  // constraint makes it the LQR of (A/δ, B/δ) (lqr_delta); the plain DARE differs by ~1e-3.
+  const double rel_shift = (c.K - c.lqr_delta.K).norm() / c.lqr_delta.K.norm();
+  const double rel_plain = (c.K - c.lqr.K).norm() / c.lqr.K.norm();
+  std::cout << "centralized LMI vs DARE(A/delta, B/delta): " << rel_shift
+            << ", vs DARE(A, B): " << rel_plain << "\n";
+  EXPECT_LT(rel_shift, 1e-3);
+  EXPECT_LT(c.lqr_delta.relative_residual, 1e-9);
+  // Tight without structure: the LMI objective is the H2 cost of its gain on the δ-scaled loop,
+  // P = ((A − BK)/δ) P ((A − BK)/δ)ᵀ + βI.
+  const int N = m.num_states();
+  const Eigen::MatrixXd Pd = jd::solve_discrete_lyapunov(
+      (m.A - m.B * c.K) / m.delta, m.beta * Eigen::MatrixXd::Identity(N, N));
+  const double J_delta = (m.Q * Pd).trace() + (m.R * c.K * Pd * c.K.transpose()).trace();
+  EXPECT_NEAR(c.lmi->objective, J_delta, 1e-5 * J_delta);
+  EXPECT_NEAR(c.analysis.cost_ratio, 1.0, 1e-3);
+  // The LQR itself: the DARE residual and stability.
+  EXPECT_LT(c.lqr.relative_residual, 1e-9);
+  EXPECT_LT(c.lqr.spectral_radius, 1.0);
+}
+
+TEST(DesignerArm, AnalysisMatchesThePapersBandwidth) {
+  const auto& a = arm().decentralized.analysis;
+  ASSERT_FALSE(a.modes.empty());
+  // Slowest closed-loop modes at about 0.7-1.6 Hz (compact-arm-parameters.md), the paper's
+  // "bandwidth of about 1 Hz".
+  EXPECT_GT(a.modes.front().frequency_hz, 0.3);
+  EXPECT_LT(a.modes.front().frequency_hz, 2.0);
+  ASSERT_EQ(a.bandwidth_hz.size(), 4);
+  for (int i = 0; i < 4; ++i) {
+    std::cout << "joint " << i + 1 << " bandwidth " << a.bandwidth_hz(i) << " Hz\n";
+    EXPECT_GT(a.bandwidth_hz(i), 0.2);
+    EXPECT_LT(a.bandwidth_hz(i), 5.0);
+  }
+  for (const auto& mode : a.modes) {
+    EXPECT_LT(std::abs(mode.z), 1.0);
+    EXPECT_GT(mode.damping, 0.0);
+  }
+}
+
+TEST(DesignerArm, CentralizedLmiEqualsPlainDareAtDeltaOne) {
+  jd::AugmentedModel m = arm().model;
+  m.delta = 1.0;
+  const auto c = jd::design_gains(m, jd::Structure::kCentralizedLmi);
+  const double rel = (c.K - c.lqr.K).norm() / c.lqr.K.norm();
+  std::cout << "delta = 1: centralized LMI vs DARE(A, B): " << rel << "\n";
+  EXPECT_LT(rel, 1e-3);
+  for (int i = 0; i < c.K.rows(); ++i) {
+    for (int j = 0; j < c.K.cols(); ++j) {
+      EXPECT_NEAR(c.K(i, j), c.lqr.K(i, j), 1e-3 * c.lqr.K.cwiseAbs().maxCoeff());
     }
   }
 }

@@ -25,7 +25,10 @@ struct Design {
   Structure structure = Structure::kDecentralized;
   Eigen::MatrixXd K;             ///< n×5n, u = −K x (per-joint order)
   std::optional<LmiResult> lmi;  ///< the LMI solution (not for kLqr)
-  DareResult lqr;                ///< the centralized LQR reference (always computed)
+  DareResult lqr;                ///< the centralized LQR (DARE of (A, B)): the least H2 cost
+  /// The DARE of (A/δ, B/δ): the optimum of the LMI problem without structure (with δ < 1 the
+  /// disc constraint of (14) makes the LMI the LQR of the δ-scaled model; equal to `lqr` at δ = 1).
+  DareResult lqr_delta;
   double lqr_solve_ms = 0.0;
   DesignAnalysis analysis;
 };

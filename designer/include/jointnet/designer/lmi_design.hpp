@@ -35,6 +35,7 @@ struct LmiSolveInfo {
   std::string solver_status;   ///< CSDP's own words for the code
   int iterations = 0;          ///< CSDP interior-point iterations
   double solve_ms = 0.0;       ///< wall time of the CSDP solve (child process incl. fork)
+  double csdp_ms = 0.0;        ///< the part spent inside the child (data + easy_sdp)
   double primal_objective = 0.0;  ///< CSDP's (scaled) objectives
   double dual_objective = 0.0;
   double lmi14_min_eig_rel = 0.0;  ///< λ_min/‖·‖ of LMI (14) at the solution, original variables
