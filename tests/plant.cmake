@@ -19,3 +19,5 @@ jointnet_unit_test(NAME plant_csv_test SOURCES unit/plant_csv_test.cpp
 jointnet_unit_test(NAME plant_cli_test SOURCES unit/plant_cli_test.cpp
                    LIBS jointnet_plant_test_support LABELS "unit;cli")
 add_dependencies(plant_cli_test jointnet)
+jointnet_unit_test(NAME plant_alloc_test SOURCES unit/plant_alloc_test.cpp
+                   LIBS jointnet_plant_test_support)
