@@ -84,25 +84,33 @@ inline double unsaturated(const Gains& g, const Measurement& m, double z, double
 SwapResult JointController::stage(const Gains& gains, bool bumpless) noexcept {
   if (gains.joint_id != joint_id_) return SwapResult::kWrongJoint;
   if (has_active_ && gains.version <= active_.version) return SwapResult::kStaleVersion;
+  if (has_pending_ && gains.version <= pending_.version) return SwapResult::kStaleVersion;
   if (has_staged_ && gains.version <= staged_.version) return SwapResult::kStaleVersion;
   staged_ = gains;
   has_staged_ = true;
-  committed_ = false;
   staged_bumpless_ = bumpless;
   return SwapResult::kAccepted;
 }
 
 SwapResult JointController::commit(std::uint32_t version, std::uint64_t activation_tick) noexcept {
   if (!has_staged_ || staged_.version != version) return SwapResult::kNothingStaged;
-  committed_ = true;
-  activation_tick_ = activation_tick;
+  has_staged_ = false;
+  const bool due = activation_tick == 0 || (stepped_ && activation_tick <= last_tick_ + 1);
+  if (!has_active_ && due) {  // first gains, due now: nothing to be bumpless against
+    active_ = staged_;
+    has_active_ = true;
+    return SwapResult::kAccepted;
+  }
+  pending_ = staged_;
+  pending_bumpless_ = staged_bumpless_;
+  pending_tick_ = activation_tick;
+  has_pending_ = true;
   return SwapResult::kAccepted;
 }
 
 SwapResult JointController::abort(std::uint32_t version) noexcept {
   if (!has_staged_ || staged_.version != version) return SwapResult::kNothingStaged;
   has_staged_ = false;
-  committed_ = false;
   return SwapResult::kAccepted;
 }
 
@@ -113,26 +121,27 @@ SwapResult JointController::activate(const Gains& gains, std::uint64_t activatio
   return commit(gains.version, activation_tick);
 }
 
-void JointController::switch_to_staged(const Measurement& m, double r) noexcept {
-  if (has_active_ && staged_bumpless_ && staged_.k[4] != 0.0) {
+void JointController::switch_to_pending(const Measurement& m, double r) noexcept {
+  if (has_active_ && pending_bumpless_ && pending_.k[4] != 0.0) {
     // Bumpless transfer: choose z_new so that v_new(k) = v_old(k):
     //   -(K'_new x4 + Kz_new z_new) + f_new Kpm_new r = v_old.
     const double v_old = unsaturated(active_, m, z_, r);
-    z_ = (staged_.feedforward * staged_.k[2] * r - state_feedback(staged_, m) - v_old) /
-         staged_.k[4];
+    z_ = (pending_.feedforward * pending_.k[2] * r - state_feedback(pending_, m) - v_old) /
+         pending_.k[4];
   }
-  active_ = staged_;
+  active_ = pending_;
   has_active_ = true;
-  has_staged_ = false;
-  committed_ = false;
+  has_pending_ = false;
 }
 
 Command JointController::step(const Measurement& m) noexcept {
   Command c;
   c.tick = m.tick;
+  stepped_ = true;
+  last_tick_ = m.tick;
   const double r = reference_at(reference_, m.tick);
   c.reference = r;
-  if (has_staged_ && committed_ && m.tick >= activation_tick_) switch_to_staged(m, r);
+  if (has_pending_ && m.tick >= pending_tick_) switch_to_pending(m, r);
   c.integrator = z_;
   if (!has_active_) {
     c.flags = kNoGains;

@@ -5,7 +5,7 @@
 /// an in-process loop drive the same class, so both give bit-identical commands.
 ///
 /// Per tick k, step() does, in this order (the documented state update order):
-///   1. activation: if a committed gains version has activation_tick <= k it becomes active now
+///   1. activation: if a committed (pending) version has activation_tick <= k it becomes active now
 ///      (with bumpless transfer, z(k) is re-set so that v(k) is the same under old and new gains);
 ///   2. r(k) from the reference spec (reference.hpp);
 ///   3. v(k) = -K x(k) + f Kpm r(k),  x(k) = [q, qd, theta, thetad, z(k)],  K = [Kp, Kd, Kpm, Kdm, Kz]
@@ -103,11 +103,14 @@ class JointController {
   /// Real-time safe.
   Command step(const Measurement& m) noexcept;
 
-  /// Stages validated gains (issue 5). They become active only after commit().
+  /// Stages validated gains (issue 5). They become active only after commit(). The version must
+  /// be above the active, the pending (committed, not yet active) and the staged one.
   /// `bumpless`: at the switch, re-set z so that v is continuous.
   SwapResult stage(const Gains& gains, bool bumpless) noexcept;
-  /// Commits the staged `version`: it becomes active at the first step with tick >=
-  /// `activation_tick` (0 or a past tick: the next step).
+  /// Commits the staged `version`: it becomes pending and turns active at the first step with
+  /// tick >= `activation_tick` (0 or a past tick: the next step). A newer commit replaces an
+  /// older pending one. Exception: with no active gains yet and the version due (activation
+  /// tick 0, or not after the next tick), it becomes active at once, so status reports it.
   SwapResult commit(std::uint32_t version, std::uint64_t activation_tick) noexcept;
   /// Drops the staged `version`; nothing switches.
   SwapResult abort(std::uint32_t version) noexcept;
@@ -124,25 +127,33 @@ class JointController {
   bool has_gains() const noexcept { return has_active_; }
   const Gains& active_gains() const noexcept { return active_; }
   std::uint32_t active_version() const noexcept { return has_active_ ? active_.version : 0; }
-  /// The staged version (0: none); committed or not.
-  std::uint32_t staged_version() const noexcept { return has_staged_ ? staged_.version : 0; }
-  bool staged_committed() const noexcept { return has_staged_ && committed_; }
+  /// The newest validated version not active yet (staged or pending; 0: none).
+  std::uint32_t staged_version() const noexcept {
+    return has_staged_ ? staged_.version : (has_pending_ ? pending_.version : 0);
+  }
+  /// The committed version waiting for its activation tick (0: none).
+  std::uint32_t pending_version() const noexcept { return has_pending_ ? pending_.version : 0; }
+  std::uint64_t pending_activation_tick() const noexcept { return pending_tick_; }
   const ReferenceSpec& reference() const noexcept { return reference_; }
   double integrator() const noexcept { return z_; }
 
  private:
-  void switch_to_staged(const Measurement& m, double r) noexcept;
+  void switch_to_pending(const Measurement& m, double r) noexcept;
 
   std::uint16_t joint_id_;
   Gains active_{};
   bool has_active_ = false;
-  Gains staged_{};
+  Gains staged_{};  // validated, not committed
   bool has_staged_ = false;
-  bool committed_ = false;
   bool staged_bumpless_ = true;
-  std::uint64_t activation_tick_ = 0;
+  Gains pending_{};  // committed, waiting for pending_tick_
+  bool has_pending_ = false;
+  bool pending_bumpless_ = true;
+  std::uint64_t pending_tick_ = 0;
   ReferenceSpec reference_{};
   double z_ = 0.0;
+  bool stepped_ = false;
+  std::uint64_t last_tick_ = 0;
 };
 
 }  // namespace jointnet::agents

@@ -1,0 +1,435 @@
+// Integration tests of jointnet-agent over real DDS on loopback: real agent processes (each in its
+// own process group), a test participant that plays plant + designer through jointnet::dds, own
+// domain ids per test, waits with deadlines, SIGTERM shutdown checked, /dev/shm cleaned.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/rtps/builtin/data/ReaderProxyData.h>
+#include <fastdds/rtps/builtin/data/WriterProxyData.h>
+
+#include "jointnet/agents/joint_controller.hpp"
+#include "jointnet/dds/participant.hpp"
+#include "jointnet/dds/shm_cleanup.hpp"
+
+extern char** environ;
+
+namespace jointnet {
+namespace {
+
+using namespace std::chrono_literals;
+using dds::Received;
+
+constexpr std::array<std::array<double, 5>, 2> kTable{{{-8.24, 5.72, 103.57, 0.58, -0.5},
+                                                      {-196.08, 11.45, 277.07, 1.43, -0.34}}};
+
+std::string read_file(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+/// One jointnet-agent process in its own process group, stderr to a log file.
+class AgentProcess {
+ public:
+  AgentProcess(int joint, int domain, std::vector<std::string> extra = {}) {
+    log_ = ::testing::TempDir() + "/jointnet_agent_" + std::to_string(domain) + "_" +
+           std::to_string(joint) + ".log";
+    std::vector<std::string> args = {JOINTNET_AGENT_EXE, "--joint", std::to_string(joint),
+                                     "--domain", std::to_string(domain), "--status-period-ms",
+                                     "50"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 2, log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawnattr_t attr;
+    posix_spawnattr_init(&attr);
+    posix_spawnattr_setpgroup(&attr, 0);
+    sigset_t none;
+    sigemptyset(&none);
+    posix_spawnattr_setsigmask(&attr, &none);
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK);
+    if (posix_spawn(&pid_, JOINTNET_AGENT_EXE, &fa, &attr, argv.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&fa);
+    posix_spawnattr_destroy(&attr);
+  }
+  ~AgentProcess() { stop(); }
+  /// SIGTERM, wait up to 10 s (then SIGKILL the group). Returns the exit status (-1 if killed).
+  int stop() {
+    if (pid_ <= 0) return exit_code_;
+    kill(-pid_, SIGTERM);
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    int status = 0;
+    for (;;) {
+      const pid_t r = waitpid(pid_, &status, WNOHANG);
+      if (r == pid_) break;
+      if (std::chrono::steady_clock::now() > deadline) {
+        kill(-pid_, SIGKILL);
+        waitpid(pid_, &status, 0);
+        pid_ = -1;
+        return exit_code_ = -1;
+      }
+      std::this_thread::sleep_for(5ms);  // polling the child's exit, bounded by the deadline
+    }
+    pid_ = -1;
+    exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return exit_code_;
+  }
+  bool started() const { return pid_ > 0; }
+  std::string log() const { return read_file(log_); }
+
+ private:
+  pid_t pid_ = -1;
+  int exit_code_ = -1;
+  std::string log_;
+};
+
+/// The test's own participant: plant + designer + status monitor.
+struct Harness {
+  explicit Harness(int domain)
+      : participant({"jointnet-test-harness", domain, "", dds::kDefaultParticipantProfile}),
+        states(participant), gains(participant), references(participant),
+        commands(participant, &wake), status(participant, &wake) {}
+  ~Harness() = default;
+
+  /// Waits for a status of `joint` that satisfies `pred`.
+  template <class Pred>
+  bool wait_status(std::uint16_t joint, Pred pred, std::chrono::milliseconds timeout,
+                   dds::StatusSample* out = nullptr) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    Received<dds::StatusSample> s;
+    while (std::chrono::steady_clock::now() < deadline) {
+      const auto seen = wake.generation();
+      while (status.take(s)) {
+        ++statuses_seen;
+        last_status[s.value.joint_id] = s.value;
+        if (s.value.joint_id == joint && pred(s.value)) {
+          if (out) *out = s.value;
+          return true;
+        }
+      }
+      wake.wait_until(seen, deadline);
+    }
+    return false;
+  }
+  /// Waits for the command of (joint, tick); other commands are stored.
+  bool wait_command(std::uint16_t joint, std::uint64_t tick, dds::CommandSample& out,
+                    std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    Received<dds::CommandSample> c;
+    for (;;) {
+      if (auto it = got.find({joint, tick}); it != got.end()) {
+        out = it->second;
+        return true;
+      }
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      const auto seen = wake.generation();
+      while (commands.take(c)) got[{c.value.joint_id, c.value.tick}] = c.value;
+      if (got.count({joint, tick}) == 0) wake.wait_until(seen, deadline);
+    }
+  }
+
+  dds::Notifier wake;
+  dds::Participant participant;
+  dds::Writer<dds::StateTopic> states;
+  dds::Writer<dds::GainsTopic> gains;
+  dds::Writer<dds::ReferenceTopic> references;
+  dds::Reader<dds::CommandTopic> commands;
+  dds::Reader<dds::StatusTopic> status;
+  std::map<std::pair<std::uint16_t, std::uint64_t>, dds::CommandSample> got;
+  std::map<std::uint16_t, dds::StatusSample> last_status;
+  int statuses_seen = 0;
+};
+
+dds::GainsSample gains_for(std::uint16_t joint, std::uint32_t version, double f = 0.25) {
+  dds::GainsSample g;
+  g.joint_id = joint;
+  g.version = version;
+  g.k.assign(kTable[joint - 1].begin(), kTable[joint - 1].end());
+  g.feedforward = f;
+  g.voltage_limit_v = 24.0;
+  return g;
+}
+
+class AgentIntegration : public ::testing::Test {
+ protected:
+  void TearDown() override { dds::clean_shm(); }
+};
+
+// Two agents, lockstep over DDS, against the same JointController run in this process: every
+// command is bit-identical, the timestamps are ordered, and the agents exit 0 on SIGTERM.
+TEST_F(AgentIntegration, LockstepCommandsEqualInProcessController) {
+  constexpr int kDomain = 171;
+  AgentProcess a1(1, kDomain), a2(2, kDomain);
+  ASSERT_TRUE(a1.started() && a2.started());
+  Harness h(kDomain);
+  ASSERT_TRUE(h.states.wait_for_matched(2, 20s)) << a1.log() << a2.log();
+  ASSERT_TRUE(h.commands.wait_for_matched(2, 20s));
+
+  // Designer: gains and references (TRANSIENT_LOCAL, so they reach the agents whenever matched).
+  ASSERT_TRUE(h.gains.write(gains_for(1, 1)));
+  ASSERT_TRUE(h.gains.write(gains_for(2, 1)));
+  dds::ReferenceSample r1{1, 1, dds::ReferenceKind::kStep, 0.1745, 0.0, 0.0, 0.001, 20};
+  dds::ReferenceSample r2{2, 1, dds::ReferenceKind::kCosine, -0.1745, 1.0, 0.1745, 0.001, 10};
+  ASSERT_TRUE(h.references.write(r1));
+  ASSERT_TRUE(h.references.write(r2));
+  for (std::uint16_t j : {1, 2})
+    ASSERT_TRUE(h.wait_status(j, [](const dds::StatusSample& s) { return s.active_version == 1; },
+                              20s))
+        << "joint " << j << (j == 1 ? a1.log() : a2.log());
+  // The references come from another writer: wait until both are acknowledged by the agents.
+  ASSERT_TRUE(h.references.native().wait_for_acknowledgments(eprosima::fastrtps::Duration_t(20, 0)) ==
+              ReturnCode_t::RETCODE_OK);
+
+  // The in-process twin.
+  std::array<agents::JointController, 2> twin{agents::JointController(1),
+                                              agents::JointController(2)};
+  for (std::uint16_t j : {1, 2}) {
+    const auto g = gains_for(j, 1);
+    agents::GainsCheck c = agents::check_gains({j, 1, g.k, g.feedforward, 24.0, false}, j);
+    ASSERT_TRUE(c.ok);
+    twin[j - 1].activate(c.gains, 0, true);
+    const auto& r = j == 1 ? r1 : r2;
+    twin[j - 1].set_reference({j == 1 ? agents::ReferenceKind::kStep : agents::ReferenceKind::kCosine,
+                               r.amplitude_rad, r.frequency_hz, r.offset_rad, r.period_s,
+                               r.start_tick, r.version});
+  }
+
+  std::mt19937 rng(1234);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  constexpr std::uint64_t kTicks = 300;
+  for (std::uint64_t k = 0; k < kTicks; ++k) {
+    std::array<dds::StateSample, 2> s;
+    for (std::uint16_t j : {1, 2}) {
+      auto& x = s[j - 1];
+      x.joint_id = j;
+      x.tick = k;
+      x.sim_time_s = static_cast<double>(k) * 0.001;
+      x.q = noise(rng);
+      x.qd = noise(rng);
+      x.theta = noise(rng);
+      x.thetad = noise(rng);
+      x.publish_ns = dds::monotonic_ns();
+      ASSERT_TRUE(h.states.write(x));
+    }
+    for (std::uint16_t j : {1, 2}) {
+      dds::CommandSample c;
+      ASSERT_TRUE(h.wait_command(j, k, c, 10s)) << "joint " << j << " tick " << k;
+      const auto& x = s[j - 1];
+      const agents::Command t = twin[j - 1].step({k, x.q, x.qd, x.theta, x.thetad});
+      ASSERT_EQ(c.u, t.u) << "joint " << j << " tick " << k;  // bit-identical
+      ASSERT_EQ(c.reference, t.reference);
+      ASSERT_EQ(c.integrator, t.integrator);
+      ASSERT_EQ(c.gains_version, 1u);
+      ASSERT_EQ(c.state_publish_ns, x.publish_ns);
+      ASSERT_GE(c.receive_ns, x.publish_ns);
+      ASSERT_GE(c.publish_ns, c.receive_ns);
+    }
+  }
+  // Over 300 ticks the references were active (step from 20, cosine from 10).
+  EXPECT_EQ((h.got[{1, kTicks - 1}].reference), 0.1745);
+  EXPECT_EQ(a1.stop(), 0) << a1.log();
+  EXPECT_EQ(a2.stop(), 0) << a2.log();
+  EXPECT_NE(a1.log().find("stopping on signal 15"), std::string::npos) << a1.log();
+}
+
+// Foreign samples and bad gains. The agent runs without the DDS content filter so that the
+// in-code check is what is tested (with the filter they never even reach it; see the next test).
+TEST_F(AgentIntegration, IgnoresOtherJointsAndRejectsBadGains) {
+  constexpr int kDomain = 172;
+  AgentProcess a1(1, kDomain, {"--no-content-filter"});
+  ASSERT_TRUE(a1.started());
+  Harness h(kDomain);
+  ASSERT_TRUE(h.states.wait_for_matched(1, 20s)) << a1.log();
+  ASSERT_TRUE(h.gains.wait_for_matched(1, 20s)) << a1.log();
+  ASSERT_TRUE(h.status.wait_for_matched(1, 20s)) << a1.log();
+  ASSERT_TRUE(h.gains.write(gains_for(1, 1)));
+  ASSERT_TRUE(
+      h.wait_status(1, [](const dds::StatusSample& s) { return s.active_version == 1; }, 20s))
+      << a1.log() << " statuses seen: " << h.statuses_seen << " overflows " << h.status.overflows() << " gen " << h.wake.generation();
+
+  // An injected state of joint 2: no command for joint 2, counted as foreign.
+  dds::StateSample foreign;
+  foreign.joint_id = 2;
+  foreign.tick = 0;
+  foreign.theta = 0.5;
+  ASSERT_TRUE(h.states.write(foreign));
+  ASSERT_TRUE(h.wait_status(
+      1, [](const dds::StatusSample& s) { return s.foreign_samples_dropped >= 1; }, 10s));
+
+  // Bad gains: wrong joint id, NaN, wrong length. Each rejected with its reason; v1 stays.
+  dds::GainsSample wrong_joint = gains_for(1, 2);
+  wrong_joint.joint_id = 2;
+  dds::GainsSample nan = gains_for(1, 3);
+  nan.k[1] = std::numeric_limits<double>::quiet_NaN();
+  dds::GainsSample four = gains_for(1, 4);
+  four.k.pop_back();
+  const std::pair<dds::GainsSample, std::string> bad[] = {
+      {wrong_joint, "joint id 2 is not this agent's joint 1"},
+      {nan, "k[1] (Kd) = nan is not finite"},
+      {four, "got 4 gains, expected exactly 5"}};
+  std::uint64_t rejected = 0;
+  for (const auto& [g, reason] : bad) {
+    ASSERT_TRUE(h.gains.write(g));
+    ++rejected;
+    dds::StatusSample st;
+    ASSERT_TRUE(h.wait_status(
+        1, [&](const dds::StatusSample& s) { return s.gains_rejected >= rejected; }, 10s, &st))
+        << reason << "\n" << a1.log();
+    EXPECT_NE(st.message.find(reason), std::string::npos) << st.message;
+    EXPECT_EQ(st.health, dds::AgentHealth::kFault);
+    EXPECT_EQ(st.active_version, 1u);
+  }
+  // Its own joint still runs on v1, and joint 2 never got a command.
+  dds::StateSample mine;
+  mine.joint_id = 1;
+  mine.tick = 5;
+  mine.theta = 0.01;
+  ASSERT_TRUE(h.states.write(mine));
+  dds::CommandSample c;
+  ASSERT_TRUE(h.wait_command(1, 5, c, 10s));
+  EXPECT_EQ(c.gains_version, 1u);
+  EXPECT_EQ(h.got.count({2, 0}), 0u);
+  EXPECT_EQ(a1.stop(), 0);
+  const std::string log = a1.log();
+  for (const auto& [g, reason] : bad) EXPECT_NE(log.find(reason), std::string::npos) << log;
+  EXPECT_NE(log.find("dropped a jointnet_state sample of joint 2"), std::string::npos) << log;
+}
+
+// What the agent subscribes to, as seen by DDS discovery from another participant: exactly the
+// state, gains and reference topics filtered on its own joint id, plus the (joint-less) commit
+// topic; it writes only its command and status.
+class DiscoveryRecorder : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    std::lock_guard lock(mutex_);
+    names_[info.info.m_guid.guidPrefix] = info.info.m_participantName.to_string();
+  }
+  void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER) return;
+    std::lock_guard lock(mutex_);
+    const auto& cf = info.info.content_filter();
+    std::string filter;
+    if (cf.filter_expression.size() > 0) {
+      filter = cf.filter_expression;
+      for (const auto& p : cf.expression_parameters) filter += "|" + p.to_string();
+    }
+    readers_[info.info.guid().guidPrefix].insert(info.info.topicName().to_string() + " " + filter);
+    cv_.notify_all();
+  }
+  void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERED_WRITER) return;
+    std::lock_guard lock(mutex_);
+    writers_[info.info.guid().guidPrefix].insert(info.info.topicName().to_string());
+    cv_.notify_all();
+  }
+  /// Readers and writers of the participant called `name`, once it has >= n readers, m writers.
+  bool wait(const std::string& name, std::size_t n, std::size_t m, std::set<std::string>& readers,
+            std::set<std::string>& writers, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    return cv_.wait_for(lock, timeout, [&] {
+      for (const auto& [prefix, pname] : names_) {
+        if (pname != name) continue;
+        if (readers_[prefix].size() >= n && writers_[prefix].size() >= m) {
+          readers = readers_[prefix];
+          writers = writers_[prefix];
+          return true;
+        }
+      }
+      return false;
+    });
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> names_;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::set<std::string>> readers_, writers_;
+};
+
+TEST_F(AgentIntegration, ReadersSubscribeOnlyToTheirOwnJoint) {
+  constexpr int kDomain = 173;
+  dds::Participant observer({"jointnet-test-observer", kDomain, "", dds::kDefaultParticipantProfile});
+  DiscoveryRecorder recorder;
+  observer.native().set_listener(&recorder, eprosima::fastdds::dds::StatusMask::none());
+  AgentProcess a3(3, kDomain);
+  ASSERT_TRUE(a3.started());
+  std::set<std::string> readers, writers;
+  ASSERT_TRUE(recorder.wait("jointnet-agent-3", 4, 2, readers, writers, 20s)) << a3.log();
+  EXPECT_EQ(readers, (std::set<std::string>{"jointnet_state joint_id = %0|3",
+                                            "jointnet_gains joint_id = %0|3",
+                                            "jointnet_reference joint_id = %0|3",
+                                            "jointnet_gains_commit "}));
+  EXPECT_EQ(writers, (std::set<std::string>{"jointnet_command", "jointnet_status"}));
+  EXPECT_EQ(a3.stop(), 0);
+  observer.native().set_listener(nullptr);
+}
+
+// The agent binary links no plant, model or designer code.
+TEST(AgentLinks, NoPlantModelOrDesignerDependencies) {
+  const std::vector<std::string> forbidden = {"plant", "designer", "sundials", "cvode", "kdl",
+                                              "urdf", "sdp", "lapack", "yaml", "eigen"};
+  auto lower = [](std::string s) {
+    for (auto& ch : s) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    return s;
+  };
+  // 1. The CMake link interface of jointnet-agent and of every jointnet library under it.
+  const std::string link = read_file(JOINTNET_AGENT_LINK_FILE);
+  ASSERT_NE(link.find("jointnet-agent:"), std::string::npos) << link;
+  EXPECT_NE(link.find("jointnet::agents"), std::string::npos) << link;
+  for (const auto& f : forbidden) EXPECT_EQ(lower(link).find(f), std::string::npos) << f << "\n" << link;
+  // 2. The shared libraries the binary needs (readelf -d NEEDED).
+  const std::string out = ::testing::TempDir() + "/jointnet_agent_needed.txt";
+  ASSERT_EQ(std::system(("readelf -d " + std::string(JOINTNET_AGENT_EXE) + " > " + out).c_str()), 0);
+  const std::string needed = read_file(out);
+  ASSERT_NE(needed.find("libfastrtps"), std::string::npos) << needed;
+  for (const auto& f : forbidden) EXPECT_EQ(lower(needed).find(f), std::string::npos) << f << "\n" << needed;
+  // 3. No symbol of those components was linked in statically.
+  const std::string syms = ::testing::TempDir() + "/jointnet_agent_syms.txt";
+  ASSERT_EQ(std::system(("nm -C " + std::string(JOINTNET_AGENT_EXE) + " > " + syms).c_str()), 0);
+  const std::string nm = read_file(syms);
+  ASSERT_NE(nm.find("jointnet::agents::JointController::step"), std::string::npos);
+  for (const char* ns : {"jointnet::plant", "jointnet::designer", "KDL::", "urdf::", "Eigen::",
+                         "CVode", "YAML::"})
+    EXPECT_EQ(nm.find(ns), std::string::npos) << ns;
+}
+
+// The ping-pong runs (its numbers are recorded by bench/, not asserted here).
+TEST_F(AgentIntegration, PingPongReportsRoundTrips) {
+  const std::string json = ::testing::TempDir() + "/jointnet_pingpong.json";
+  const std::string cmd = std::string(JOINTNET_PINGPONG_EXE) +
+                          " --role both --domain 174 --count 300 --warmup 50 --json " + json +
+                          " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string j = read_file(json);
+  EXPECT_NE(j.find("\"round_trips\": 300"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"lost\": 0"), std::string::npos) << j;
+}
+
+}  // namespace
+}  // namespace jointnet
