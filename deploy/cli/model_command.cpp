@@ -67,17 +67,24 @@ void add_model_command(CLI::App& app) {
     print_matrix("spring deflection", defl.transpose(), "rad");
     // Open-loop modes of A_c: frequency |λ|/2π and damping −Re λ/|λ|.
     Eigen::EigenSolver<Eigen::MatrixXd> es(lin.continuous.A);
-    std::vector<std::pair<double, double>> modes;
+    struct Mode {
+      double f_hz, zeta;
+      bool real;
+    };
+    std::vector<Mode> modes;
     for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) {
       const auto l = es.eigenvalues()(i);
       if (l.imag() < 0.0) continue;  // one of each conjugate pair
       const double w = std::abs(l);
-      modes.emplace_back(w / (2.0 * std::numbers::pi), w > 0.0 ? -l.real() / w : 1.0);
+      modes.push_back({w / (2.0 * std::numbers::pi), w > 0.0 ? -l.real() / w : 1.0,
+                       std::abs(l.imag()) < 1e-9 * (1.0 + w)});
     }
-    std::sort(modes.begin(), modes.end());
-    std::cout << "open-loop natural frequencies (Hz) and damping ratios:\n";
-    for (const auto& [f, z] : modes) {
-      std::cout << "  " << std::setw(10) << f << " Hz   zeta = " << std::setw(8) << z << "\n";
+    std::sort(modes.begin(), modes.end(), [](const Mode& a, const Mode& b) { return a.f_hz < b.f_hz; });
+    std::cout << "open-loop natural frequencies (Hz) and damping ratios (eigenvalues of A_c):\n";
+    for (const auto& m : modes) {
+      std::cout << "  " << std::setw(10) << m.f_hz << " Hz   zeta = " << std::setw(8) << m.zeta
+                << (m.real ? (m.zeta < 0 ? "   (real pole, UNSTABLE)" : "   (real pole)") : "")
+                << "\n";
     }
     if (!out->empty()) {
       nlohmann::json j;
