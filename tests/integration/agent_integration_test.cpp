@@ -220,6 +220,7 @@ TEST_F(AgentIntegration, LockstepCommandsEqualInProcessController) {
   std::mt19937 rng(1234);
   std::normal_distribution<double> noise(0.0, 0.02);
   constexpr std::uint64_t kTicks = 300;
+  const std::int64_t loop_start_ns = dds::monotonic_ns();
   for (std::uint64_t k = 0; k < kTicks; ++k) {
     std::array<dds::StateSample, 2> s;
     for (std::uint16_t j : {1, 2}) {
@@ -248,6 +249,9 @@ TEST_F(AgentIntegration, LockstepCommandsEqualInProcessController) {
       ASSERT_GE(c.publish_ns, c.receive_ns);
     }
   }
+  std::printf("lockstep over DDS, 2 agents: %.1f us per tick (mean of %d)\n",
+              static_cast<double>(dds::monotonic_ns() - loop_start_ns) * 1e-3 / kTicks,
+              static_cast<int>(kTicks));
   // Over 300 ticks the references were active (step from 20, cosine from 10).
   EXPECT_EQ((h.got[{1, kTicks - 1}].reference), 0.1745);
   EXPECT_EQ(a1.stop(), 0) << a1.log();
