@@ -1,3 +1,10 @@
+# jointnet::deploy: what the launcher computes from a run (metrics, percentiles), testable alone.
+add_library(jointnet_deploy src/metrics.cpp)
+add_library(jointnet::deploy ALIAS jointnet_deploy)
+target_include_directories(jointnet_deploy PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                  $<INSTALL_INTERFACE:include>)
+target_link_libraries(jointnet_deploy PRIVATE Eigen3::Eigen jointnet_warnings)
+
 # The `jointnet` command: one executable, one subcommand per file in cli/.
 add_executable(jointnet
   cli/main.cpp
@@ -6,7 +13,7 @@ add_executable(jointnet
   cli/design_command.cpp
 )
 target_include_directories(jointnet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-target_link_libraries(jointnet PRIVATE jointnet::plant jointnet::designer CLI11::CLI11
+target_link_libraries(jointnet PRIVATE jointnet::plant jointnet::designer jointnet::deploy CLI11::CLI11
                                        nlohmann_json::nlohmann_json jointnet_warnings)
 target_compile_definitions(jointnet PRIVATE JOINTNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 install(TARGETS jointnet RUNTIME DESTINATION bin)

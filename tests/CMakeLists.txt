@@ -22,6 +22,7 @@ endfunction()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/plant.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/designer.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/deploy.cmake OPTIONAL)
 if(JOINTNET_BUILD_RUNTIME)
   include(${CMAKE_CURRENT_SOURCE_DIR}/runtime.cmake OPTIONAL)
 endif()

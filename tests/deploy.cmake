@@ -1,0 +1,2 @@
+# Tests of jointnet::deploy (launcher-side metrics).
+jointnet_unit_test(NAME deploy_metrics_test SOURCES unit/deploy_metrics_test.cpp LIBS jointnet::deploy)
