@@ -1,3 +1,7 @@
 # Tests of jointnet::designer (issue 3).
 jointnet_unit_test(NAME designer_arm_test SOURCES unit/designer_arm_test.cpp
                    LIBS jointnet::designer)
+jointnet_unit_test(NAME designer_math_test SOURCES unit/designer_math_test.cpp
+                   LIBS jointnet::designer)
+jointnet_unit_test(NAME designer_lmi_test SOURCES unit/designer_lmi_test.cpp
+                   LIBS jointnet::designer)

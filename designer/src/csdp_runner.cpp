@@ -199,14 +199,15 @@ std::string read_file(const std::filesystem::path& p) {
 }
 
 std::string tail(const std::string& s, std::size_t lines) {
-  std::size_t pos = s.size();
-  std::size_t count = 0;
-  while (pos > 0 && count <= lines) {
-    pos = s.rfind('\n', pos - 1);
-    if (pos == std::string::npos) return s;
-    ++count;
+  std::size_t start = s.size();
+  std::size_t seen = 0;
+  while (start > 0) {
+    const std::size_t nl = s.rfind('\n', start - 1);
+    if (nl == std::string::npos) return s;
+    if (nl + 1 < s.size() && ++seen > lines) return s.substr(nl + 1);
+    start = nl;
   }
-  return s.substr(pos + 1);
+  return s;
 }
 
 int count_iterations(const std::string& out) {

@@ -30,9 +30,17 @@ Design design_gains(const AugmentedModel& model, Structure structure, LmiOptions
   d.structure = structure;
   const auto t0 = std::chrono::steady_clock::now();
   d.lqr = solve_dare(model.A, model.B, model.Q, model.R);
-  d.lqr_delta = model.delta == 1.0
-                    ? d.lqr
-                    : solve_dare(model.A / model.delta, model.B / model.delta, model.Q, model.R);
+  if (model.delta == 1.0) {
+    d.lqr_delta = d.lqr;
+  } else {
+    try {
+      d.lqr_delta = solve_dare(model.A / model.delta, model.B / model.delta, model.Q, model.R);
+    } catch (const std::runtime_error&) {
+      // A small δ makes (A/δ, B/δ) strongly unstable and this reference may not be computable;
+      // the LMI solve below then reports on its own whether the design is feasible.
+      d.lqr_delta = DareResult{};
+    }
+  }
   d.lqr_solve_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (structure == Structure::kLqr) {

@@ -82,7 +82,9 @@ int lmi_decision_variables(int n, LmiStructure structure) {
   return N * (N + 1) / 2 + n * N + x;
 }
 
-LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options) {
+namespace {
+
+LmiResult design_lmi_once(const AugmentedModel& model, const LmiOptions& options) {
   const int n = model.num_joints;
   const int N = model.num_states();
   if (n < 1 || model.A.rows() != N || model.A.cols() != N || model.B.rows() != N ||
@@ -161,7 +163,11 @@ LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options) {
   //   [[(−βI − ÃP − PÃᵀ + B̃Y + YᵀB̃ᵀ)/h, (ÃP − B̃Y)/√h], [·, P]] ⪰ 0.
   detail::SdpProblem prob;
   prob.block_sizes = {2 * N, n + N};
-  for (int r = 0; r < N; ++r) prob.F0.push_back({0, r, r, -W(r) / h});
+  const bool literal = options.formulation == LmiFormulation::kLiteral;
+  // Literal (14) in scaled states: [[P − W, (ÂP − B̂Y)/δ], [·, P]], Â = S⁻¹AS, B̂ = S⁻¹B.
+  const Eigen::MatrixXd Ahat = literal ? Eigen::MatrixXd(Si.asDiagonal() * model.A * S.asDiagonal() / delta)
+                                       : Eigen::MatrixXd();
+  for (int r = 0; r < N; ++r) prob.F0.push_back({0, r, r, literal ? -W(r) : -W(r) / h});
   prob.F.resize(static_cast<std::size_t>(k));
   prob.c = Eigen::VectorXd::Zero(k);
   for (int v = 0; v < k; ++v) {
@@ -170,25 +176,30 @@ LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options) {
     if (var.kind == VarKind::kP) {
       const int r = var.r, s = var.s;
       // E = e_r e_sᵀ + e_s e_rᵀ (or e_r e_rᵀ):  ÃE = Ã(:,r) e_sᵀ + Ã(:,s) e_rᵀ.
-      if (r == s) {
+      if (literal) {
+        f.push_back({0, r, s, 1.0});
+        add_column(f, 0, 0, N + s, Ahat.col(r), 1.0);
+        if (r != s) add_column(f, 0, 0, N + r, Ahat.col(s), 1.0);
+      } else if (r == s) {
         add_sym_outer(f, 0, 0, At.col(r), r, -1.0 / h);
         add_column(f, 0, 0, N + r, At.col(r), 1.0 / sh);
-        f.push_back({0, N + r, N + r, 1.0});
-        f.push_back({1, n + r, n + r, 1.0});
-        prob.c(v) = Qs(r, r) / J0;
       } else {
         add_sym_outer(f, 0, 0, At.col(r), s, -1.0 / h);
         add_sym_outer(f, 0, 0, At.col(s), r, -1.0 / h);
         add_column(f, 0, 0, N + s, At.col(r), 1.0 / sh);
         add_column(f, 0, 0, N + r, At.col(s), 1.0 / sh);
-        f.push_back({0, N + r, N + s, 1.0});
-        f.push_back({1, n + r, n + s, 1.0});
-        prob.c(v) = 2.0 * Qs(r, s) / J0;
       }
+      f.push_back({0, N + r, N + s, 1.0});
+      f.push_back({1, n + r, n + s, 1.0});
+      prob.c(v) = (r == s ? Qs(r, r) : 2.0 * Qs(r, s)) / J0;
     } else if (var.kind == VarKind::kY) {
       const int i = var.r, s = var.s;
-      add_sym_outer(f, 0, 0, Bt.col(i), s, 1.0 / h);
-      add_column(f, 0, 0, N + s, Bt.col(i), -1.0 / sh);
+      if (literal) {
+        add_column(f, 0, 0, N + s, Bt.col(i), -1.0);
+      } else {
+        add_sym_outer(f, 0, 0, Bt.col(i), s, 1.0 / h);
+        add_column(f, 0, 0, N + s, Bt.col(i), -1.0 / sh);
+      }
       add_column(f, 1, 0, n + s, Rh.col(i), 1.0);
     } else {
       f.push_back({1, var.r, var.s, 1.0});
@@ -221,7 +232,7 @@ LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options) {
        << "inside the disc of radius delta = " << delta << " with these weights";
     throw InfeasibleError(os.str());
   }
-  if (sol.code != 0 && !(sol.code == 3 && options.accept_reduced_accuracy)) {
+  if (sol.code != 0 && sol.code != 3) {
     std::ostringstream os;
     os << "CSDP failed with return code " << sol.code << " (\"" << csdp_status_text(sol.code)
        << "\") after " << sol.iterations << " iterations; no gain was produced";
@@ -298,6 +309,53 @@ LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options) {
        << res.info.lmi19_min_eig_rel << " (need >= " << -tol << "), closed-loop spectral radius "
        << res.info.spectral_radius << " (need < delta = " << delta << ")";
     throw SolverError(os.str(), sol.code == 0 ? 100 : sol.code);
+  }
+  return res;
+}
+
+}  // namespace
+
+LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options) {
+  LmiResult res = design_lmi_once(model, options);
+  if (res.info.solver_code == 3 && options.rescale_retry) {
+    LmiOptions again = options;
+    again.state_scaling = res.P.diagonal().cwiseMax(1e-300).cwiseSqrt();
+    again.objective_scale = res.objective;
+    const int first_iterations = res.info.iterations;
+    const double first_ms = res.info.solve_ms;
+    try {
+      LmiResult second = design_lmi_once(model, again);
+      auto gap = [](const LmiSolveInfo& i) {
+        return std::abs(i.primal_objective - i.dual_objective) /
+               (1.0 + std::abs(i.primal_objective) + std::abs(i.dual_objective));
+      };
+      if (second.info.solver_code == 0 || gap(second.info) < gap(res.info)) {
+        res = std::move(second);
+      }
+    } catch (const SolverError&) {
+      // keep the first answer; it is judged below
+    }
+    res.info.iterations += first_iterations;
+    res.info.solve_ms += first_ms;
+    res.info.attempts = 2;
+  }
+  if (res.info.solver_code == 3) {
+    const double gap = std::abs(res.info.primal_objective - res.info.dual_objective) /
+                       (1.0 + std::abs(res.info.primal_objective) + std::abs(res.info.dual_objective));
+    if (!options.accept_reduced_accuracy || !(gap < 1e-4)) {
+      std::ostringstream os;
+      os << "CSDP ended with return code 3 (\"" << csdp_status_text(3) << "\") after "
+         << res.info.iterations << " iterations in " << res.info.attempts
+         << " attempt(s); relative duality gap " << gap
+         << (options.accept_reduced_accuracy ? " (above 1e-4)" : "")
+         << ". The answer passed verification but is not at full tolerance"
+         << (options.accept_reduced_accuracy ? "" : "; allow it with accept_reduced_accuracy "
+                                                    "(jointnet design --accept-near-optimal)");
+      throw SolverError(os.str(), 3);
+    }
+    std::ostringstream os;
+    os << csdp_status_text(3) << " (accepted: verified, relative gap " << gap << ")";
+    res.info.solver_status = os.str();
   }
   return res;
 }

@@ -28,6 +28,7 @@ struct Design {
   DareResult lqr;                ///< the centralized LQR (DARE of (A, B)): the least H2 cost
   /// The DARE of (A/δ, B/δ): the optimum of the LMI problem without structure (with δ < 1 the
   /// disc constraint of (14) makes the LMI the LQR of the δ-scaled model; equal to `lqr` at δ = 1).
+  /// Empty (K.size() == 0) if it could not be computed (very small δ).
   DareResult lqr_delta;
   double lqr_solve_ms = 0.0;
   DesignAnalysis analysis;

@@ -13,9 +13,20 @@ enum class LmiStructure {
   kCentralized,    ///< P, Y full: the same LMI without structure (its K equals the LQR gain)
 };
 
+/// How LMI (14) is handed to the solver (both are exactly equivalent in exact arithmetic).
+enum class LmiFormulation {
+  /// After the congruence [[I, −I], [0, I]] and a 1/√T scaling of the first block row: every
+  /// block is of the order of P, differences A − I are formed without cancellation.
+  kConditioned,
+  /// (14) literally: [[P − βI, (AP − BY)/δ], [·, P]]; its Schur complement is O(T) smaller
+  /// than its blocks at T = 1 ms. Kept for comparison.
+  kLiteral,
+};
+
 /// Options of the SDP solve.
 struct LmiOptions {
   LmiStructure structure = LmiStructure::kDecentralized;
+  LmiFormulation formulation = LmiFormulation::kConditioned;
   /// Diagonal state scaling S (x = S x̂, length 5n, > 0), or empty for the automatic scaling
   /// (square roots of the diagonal of the LQR closed-loop covariance).
   Eigen::VectorXd state_scaling;
@@ -25,7 +36,12 @@ struct LmiOptions {
   /// Relative tolerance of the verification: λ_min(LMI)/‖LMI‖ ≥ −verify_tol for both LMIs.
   double verify_tol = 1e-7;
   double timeout_s = 120.0;      ///< the solver child is killed after this wall time
-  bool accept_reduced_accuracy = false;  ///< accept CSDP code 3 ("near optimal") if verified
+  /// On CSDP code 3 ("solved with reduced accuracy"), solve once more with the states scaled by
+  /// the first answer's covariance bound and the objective by its value.
+  bool rescale_retry = true;
+  /// Accept a CSDP code 3 answer (after the retry) if it passes the verification and its
+  /// relative duality gap is below 1e-4; the status then says so. Off: code 3 is an error.
+  bool accept_reduced_accuracy = false;
 };
 
 /// What the SDP solver did and how the answer was verified.
@@ -33,7 +49,8 @@ struct LmiSolveInfo {
   int decision_variables = 0;  ///< 90 for the decentralized 4-joint arm
   int solver_code = -1;        ///< CSDP's easy_sdp return code (0 = success)
   std::string solver_status;   ///< CSDP's own words for the code
-  int iterations = 0;          ///< CSDP interior-point iterations
+  int iterations = 0;          ///< CSDP interior-point iterations (all attempts)
+  int attempts = 1;            ///< 2 when the rescaled retry ran
   double solve_ms = 0.0;       ///< wall time of the CSDP solve (child process incl. fork)
   double csdp_ms = 0.0;        ///< the part spent inside the child (data + easy_sdp)
   double primal_objective = 0.0;  ///< CSDP's (scaled) objectives
