@@ -1,0 +1,422 @@
+// The plant node. DDS listeners (in jointnet::dds::Reader) only copy samples into value types and
+// wake `wake`; this thread measures, publishes, collects commands and integrates.
+#include "plant_node.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "jointnet/plant/errors.hpp"
+#include "jointnet/plant/robot_model.hpp"
+#include "jointnet/runtime/plant_stepper.hpp"
+#include "jointnet/runtime/trace.hpp"
+
+namespace jointnet::runtime {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;  // CLOCK_MONOTONIC, as dds::monotonic_ns()
+
+Clock::time_point at_ns(std::int64_t ns) {
+  return Clock::time_point(std::chrono::duration_cast<Clock::duration>(std::chrono::nanoseconds(ns)));
+}
+
+void sleep_until_ns(std::int64_t ns) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(ns / 1000000000);
+  ts.tv_nsec = static_cast<long>(ns % 1000000000);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+/// p50/p99/p99.9/max of `v` (µs), sorted in place; all zero if empty.
+nlohmann::json percentiles_us(std::vector<double>& v) {
+  nlohmann::json j;
+  if (v.empty()) return {{"count", 0}};
+  std::sort(v.begin(), v.end());
+  const auto at = [&](double p) {
+    const auto idx = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size())));
+    return v[std::min(v.size() - 1, idx == 0 ? 0 : idx - 1)];
+  };
+  j["count"] = v.size();
+  j["p50"] = at(0.50);
+  j["p99"] = at(0.99);
+  j["p999"] = at(0.999);
+  j["max"] = v.back();
+  return j;
+}
+
+class PlantNode {
+ public:
+  PlantNode(const PlantNodeOptions& o, dds::Notifier& wake)
+      : o_(o),
+        wake_(wake),
+        model_(plant::RobotModel::load(o.robot)),
+        n_(model_.num_joints()),
+        participant_({"jointnet-plant", dds::resolve_domain(o.domain), o.qos_file, o.profile}),
+        states_(participant_),
+        commands_(participant_, &wake, std::nullopt, dds::CommandTopic::kReaderProfile,
+                  static_cast<std::size_t>(64 * model_.num_joints())),
+        status_(participant_, &wake, std::nullopt, dds::StatusTopic::kReaderProfile, 64),
+        stepper_(model_, PlantOptions{o.ideal_sensors, {}, {}}),
+        u_(Eigen::VectorXd::Zero(model_.num_joints())),
+        got_(static_cast<std::size_t>(model_.num_joints()), false),
+        gains_version_(static_cast<std::size_t>(model_.num_joints()), 0),
+        last_applied_(static_cast<std::size_t>(model_.num_joints()), -1),
+        missed_(static_cast<std::size_t>(model_.num_joints()), 0) {
+    const double T = stepper_.period_s();
+    if (!std::isfinite(o.duration_s) || o.duration_s <= 0.0)
+      throw plant::ConfigError("--duration " + std::to_string(o.duration_s) +
+                               ": expected a finite duration > 0 (s)");
+    ticks_ = static_cast<std::uint64_t>(std::llround(o.duration_s / T));
+    if (ticks_ == 0)
+      throw plant::ConfigError("--duration " + std::to_string(o.duration_s) +
+                               " is shorter than one sample period (" + std::to_string(T) + " s)");
+    trace_.allocate(n_, T, static_cast<std::size_t>(ticks_), o.mode == PlantMode::kRealtime);
+    log("started: robot %s (%d joints, T = %g s), mode %s, %llu ticks, domain %d, profile %s, "
+        "QoS %s",
+        model_.name().c_str(), n_, T, o.mode == PlantMode::kLockstep ? "lockstep" : "realtime",
+        static_cast<unsigned long long>(ticks_), participant_.domain(),
+        participant_.profile().c_str(), participant_.qos_file().string().c_str());
+  }
+
+  int run(const dds::ShutdownSignal& shutdown) {
+    int rc = wait_for_agents(shutdown);
+    if (rc == kExitOk) rc = o_.mode == PlantMode::kLockstep ? lockstep(shutdown) : realtime(shutdown);
+    finish(rc);
+    return rc;
+  }
+
+ private:
+  void log(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
+    std::fprintf(stderr, "[jointnet-plant] ");
+    va_list args;
+    va_start(args, fmt);
+    std::vfprintf(stderr, fmt, args);
+    va_end(args);
+    std::fputc('\n', stderr);
+  }
+  void info(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
+    if (o_.quiet) return;
+    std::fprintf(stderr, "[jointnet-plant] ");
+    va_list args;
+    va_start(args, fmt);
+    std::vfprintf(stderr, fmt, args);
+    va_end(args);
+    std::fputc('\n', stderr);
+  }
+
+  std::string joint_list(const std::vector<bool>& missing_if_false) const {
+    std::string s;
+    for (int i = 0; i < n_; ++i)
+      if (!missing_if_false[static_cast<std::size_t>(i)]) s += (s.empty() ? "" : ", ") + std::to_string(i + 1);
+    return s;
+  }
+
+  void drain_status() {
+    dds::Received<dds::StatusSample> s;
+    while (status_.take(s)) {
+      const int i = s.value.joint_id - 1;
+      if (i >= 0 && i < n_) gains_version_[static_cast<std::size_t>(i)] = s.value.active_version;
+    }
+  }
+
+  /// Waits until n state readers and n command writers are matched (and, with --require-gains,
+  /// every joint's AgentStatus reports active gains).
+  int wait_for_agents(const dds::ShutdownSignal& shutdown) {
+    const auto deadline = Clock::now() + std::chrono::milliseconds(o_.discovery_timeout_ms);
+    for (;;) {
+      const std::uint64_t seen = wake_.generation();
+      drain_status();
+      bool gains_ok = true;
+      for (auto v : gains_version_) gains_ok = gains_ok && v > 0;
+      if (states_.matched() >= n_ && commands_.matched() >= n_ && (!o_.require_gains || gains_ok)) {
+        info("%d state readers and %d command writers matched%s; running", states_.matched(),
+             commands_.matched(), o_.require_gains ? ", every joint has active gains" : "");
+        return kExitOk;
+      }
+      if (shutdown.requested()) return kExitInterrupted;
+      if (Clock::now() >= deadline) {
+        std::string no_gains;
+        for (int i = 0; i < n_; ++i)
+          if (gains_version_[static_cast<std::size_t>(i)] == 0)
+            no_gains += (no_gains.empty() ? "" : ", ") + std::to_string(i + 1);
+        log("error: after %d ms only %d of %d state readers and %d of %d command writers are "
+            "matched%s%s (are the %d jointnet-agent processes running on domain %d?)",
+            o_.discovery_timeout_ms, states_.matched(), n_, commands_.matched(), n_,
+            o_.require_gains && !gains_ok ? "; no active gains reported by joints " : "",
+            o_.require_gains && !gains_ok ? no_gains.c_str() : "", n_, participant_.domain());
+        return kExitDiscovery;
+      }
+      // Matching is not signalled on `wake_`: poll it, bounded by the deadline.
+      wake_.wait_until(seen, std::min(deadline, Clock::now() + std::chrono::milliseconds(20)));
+    }
+  }
+
+  /// Measures state k, records row k's state and publishes the n state samples.
+  void publish_states(std::uint64_t k) {
+    const Eigen::VectorXd& m = stepper_.measure();
+    const auto row = static_cast<Eigen::Index>(k);
+    trace_.tick[k] = k;
+    trace_.time_s[k] = stepper_.time();
+    trace_.x_true.row(row) = stepper_.state().transpose();
+    trace_.x_measured.row(row) = m.transpose();
+    trace_.rows = k + 1;
+    dds::StateSample s;
+    s.tick = k;
+    s.sim_time_s = stepper_.time();
+    for (int i = 0; i < n_; ++i) {
+      s.joint_id = static_cast<std::uint16_t>(i + 1);
+      s.q = m[i];
+      s.qd = m[n_ + i];
+      s.theta = m[2 * n_ + i];
+      s.thetad = m[3 * n_ + i];
+      s.publish_ns = dds::monotonic_ns();
+      if (!states_.write(s)) log("warning: DDS refused the state of joint %d, tick %llu", i + 1,
+                                 static_cast<unsigned long long>(k));
+      if (trace_.has_latency()) trace_.state_publish_ns(row, i) = s.publish_ns;
+    }
+  }
+
+  void record_command(const dds::Received<dds::CommandSample>& c, int i) {
+    const auto row = static_cast<Eigen::Index>(c.value.tick);
+    if (c.value.tick >= trace_.capacity()) return;
+    trace_.u(row, i) = c.value.u;
+    trace_.reference(row, i) = c.value.reference;
+    if (trace_.has_latency()) {
+      trace_.agent_receive_ns(row, i) = c.value.receive_ns;
+      trace_.agent_publish_ns(row, i) = c.value.publish_ns;
+      trace_.plant_receive_ns(row, i) = c.receive_ns;
+    }
+  }
+
+  /// Joint index of a command, or -1 (logged) if it names no joint of this robot.
+  int joint_index(const dds::CommandSample& c) {
+    const int i = c.joint_id - 1;
+    if (i >= 0 && i < n_) return i;
+    if (++foreign_ == 1 || (foreign_ & (foreign_ - 1)) == 0)
+      log("warning: ignored a command for joint %u (this robot has joints 1..%d); %llu so far",
+          c.joint_id, n_, static_cast<unsigned long long>(foreign_));
+    return -1;
+  }
+
+  bool advance(double duration_s, std::uint64_t k) {
+    if (!(duration_s > 0.0)) return true;
+    const plant::SimStatus st = stepper_.advance(u_, duration_s);
+    if (st.ok()) return true;
+    log("error: CVODE failed in tick %llu (t = %.6f s): %s (%d)", static_cast<unsigned long long>(k),
+        stepper_.time(), st.name, st.flag);
+    return false;
+  }
+
+  int lockstep(const dds::ShutdownSignal& shutdown) {
+    const double T = stepper_.period_s();
+    const auto timeout = std::chrono::milliseconds(o_.lockstep_timeout_ms);
+    dds::Received<dds::CommandSample> c;
+    for (std::uint64_t k = 0; k < ticks_; ++k) {
+      publish_states(k);
+      std::fill(got_.begin(), got_.end(), false);
+      int pending = n_;
+      const auto deadline = Clock::now() + timeout;
+      while (pending > 0) {
+        const std::uint64_t seen = wake_.generation();
+        while (commands_.take(c)) {
+          const int i = joint_index(c.value);
+          if (i < 0) continue;
+          if (c.value.tick != k || got_[static_cast<std::size_t>(i)]) {
+            ++stale_;
+            continue;
+          }
+          got_[static_cast<std::size_t>(i)] = true;
+          --pending;
+          u_[i] = c.value.u;
+          record_command(c, i);
+        }
+        if (pending == 0) break;
+        if (shutdown.requested()) return kExitInterrupted;
+        if (Clock::now() >= deadline) {
+          log("error: lockstep timeout: no command of tick %llu from joint(s) %s within %d ms "
+              "(--lockstep-timeout-ms); is every jointnet-agent running with gains?",
+              static_cast<unsigned long long>(k), joint_list(got_).c_str(), o_.lockstep_timeout_ms);
+          return kExitLockstepTimeout;
+        }
+        wake_.wait_until(seen, deadline);
+      }
+      if (!advance(T, k)) return kExitSolver;
+      ticks_done_ = k + 1;
+    }
+    return kExitOk;
+  }
+
+  int realtime(const dds::ShutdownSignal& shutdown) {
+    const double T = stepper_.period_s();
+    const auto period_ns = static_cast<std::int64_t>(std::llround(T * 1e9));
+    const auto no_command_ns = std::int64_t{o_.no_command_timeout_ms} * 1000000;
+    const std::int64_t start_ns = dds::monotonic_ns() + 2 * period_ns;
+    std::int64_t last_command_ns = start_ns;
+    dds::Received<dds::CommandSample> c;
+    for (std::uint64_t k = 0; k < ticks_; ++k) {
+      const std::int64_t tick_start = start_ns + static_cast<std::int64_t>(k) * period_ns;
+      const std::int64_t tick_end = tick_start + period_ns;
+      sleep_until_ns(tick_start);
+      const std::int64_t lateness = dds::monotonic_ns() - tick_start;
+      max_start_lateness_ns_ = std::max(max_start_lateness_ns_, lateness);
+      if (lateness >= period_ns) ++overruns_;
+      if (shutdown.requested()) return kExitInterrupted;
+      publish_states(k);
+      std::fill(got_.begin(), got_.end(), false);
+      int pending = n_;
+      double done_s = 0.0;  // the simulator is at tick_start + done_s
+      for (;;) {
+        const std::uint64_t seen = wake_.generation();
+        while (commands_.take(c)) {
+          const int i = joint_index(c.value);
+          if (i < 0) continue;
+          const auto iz = static_cast<std::size_t>(i);
+          last_command_ns = std::max(last_command_ns, c.receive_ns);
+          if (static_cast<std::int64_t>(c.value.tick) <= last_applied_[iz] ||
+              c.value.tick > k) {
+            ++stale_;
+            continue;
+          }
+          // The command takes effect at its arrival instant inside this sample.
+          const double offset =
+              std::clamp(static_cast<double>(c.receive_ns - tick_start) * 1e-9, done_s, T);
+          if (!advance(offset - done_s, k)) return kExitSolver;
+          done_s = std::max(done_s, offset);
+          u_[i] = c.value.u;
+          last_applied_[iz] = static_cast<std::int64_t>(c.value.tick);
+          record_command(c, i);
+          const auto row = static_cast<Eigen::Index>(c.value.tick);
+          trace_.apply_offset_s(row, i) =
+              static_cast<double>(k - c.value.tick) * T + offset;
+          if (c.value.tick == k) {
+            got_[iz] = true;
+            --pending;
+          } else {
+            ++late_applied_;
+          }
+          if (zero_hold_) {
+            info("commands again at tick %llu: zero-voltage hold ends",
+                 static_cast<unsigned long long>(k));
+            zero_hold_ = false;
+          }
+        }
+        if (pending == 0 || shutdown.requested() || dds::monotonic_ns() >= tick_end) break;
+        wake_.wait_until(seen, at_ns(tick_end));
+      }
+      for (int i = 0; i < n_; ++i)
+        if (!got_[static_cast<std::size_t>(i)]) ++missed_[static_cast<std::size_t>(i)];
+      if (dds::monotonic_ns() - last_command_ns > no_command_ns) {
+        if (!zero_hold_) {
+          log("warning: no command at all for %d ms (--no-command-timeout-ms) at tick %llu: "
+              "holding 0 V on every joint",
+              o_.no_command_timeout_ms, static_cast<unsigned long long>(k));
+          zero_hold_ = true;
+        }
+        u_.setZero();
+        ++zero_hold_ticks_;
+      }
+      if (!advance(T - done_s, k)) return kExitSolver;
+      ticks_done_ = k + 1;
+      if (shutdown.requested()) return kExitInterrupted;
+    }
+    return kExitOk;
+  }
+
+  void finish(int rc) {
+    if (rc == kExitInterrupted) log("interrupted by signal after %llu ticks",
+                                    static_cast<unsigned long long>(ticks_done_));
+    nlohmann::json j;
+    j["mode"] = o_.mode == PlantMode::kLockstep ? "lockstep" : "realtime";
+    j["exit_code"] = rc;
+    j["joints"] = n_;
+    j["ticks"] = ticks_done_;
+    j["ticks_planned"] = ticks_;
+    j["stale_commands"] = stale_;
+    j["foreign_commands"] = foreign_;
+    if (o_.mode == PlantMode::kRealtime) {
+      std::uint64_t missed = 0;
+      for (auto m : missed_) missed += m;
+      j["missed_commands"] = missed;
+      j["missed_commands_per_joint"] = missed_;
+      j["late_commands_applied"] = late_applied_;
+      j["zero_voltage_hold_ticks"] = zero_hold_ticks_;
+      j["tick_overruns"] = overruns_;
+      j["max_tick_start_lateness_us"] = static_cast<double>(max_start_lateness_ns_) * 1e-3;
+      std::vector<double> loop, out, compute, back;
+      for (std::size_t k = 0; k < trace_.rows; ++k) {
+        const auto r = static_cast<Eigen::Index>(k);
+        for (int i = 0; i < n_; ++i) {
+          const auto sp = trace_.state_publish_ns(r, i), ar = trace_.agent_receive_ns(r, i),
+                     ap = trace_.agent_publish_ns(r, i), pr = trace_.plant_receive_ns(r, i);
+          if (sp == 0 || pr == 0) continue;
+          loop.push_back(static_cast<double>(pr - sp) * 1e-3);
+          out.push_back(static_cast<double>(ar - sp) * 1e-3);
+          compute.push_back(static_cast<double>(ap - ar) * 1e-3);
+          back.push_back(static_cast<double>(pr - ap) * 1e-3);
+        }
+      }
+      j["latency_us"] = percentiles_us(loop);
+      j["plant_to_agent_us"] = percentiles_us(out);
+      j["agent_compute_us"] = percentiles_us(compute);
+      j["agent_to_plant_us"] = percentiles_us(back);
+    }
+    const auto s = stepper_.simulator().stats();
+    j["cvode"] = {{"steps", s.steps}, {"rhs_evals", s.rhs_evals}, {"reinits", s.reinits}};
+    if (!o_.trace.empty()) {
+      try {
+        trace_.shrink_to_rows();
+        write_trace_csv(o_.trace, trace_);
+        j["trace"] = o_.trace;
+      } catch (const std::exception& e) {
+        log("error: %s", e.what());
+      }
+    }
+    std::cout << j.dump() << std::endl;
+  }
+
+  PlantNodeOptions o_;
+  dds::Notifier& wake_;
+  plant::RobotModel model_;
+  int n_;
+  dds::Participant participant_;
+  dds::Writer<dds::StateTopic> states_;
+  dds::Reader<dds::CommandTopic> commands_;
+  dds::Reader<dds::StatusTopic> status_;
+  PlantStepper stepper_;
+  Eigen::VectorXd u_;
+  std::vector<bool> got_;
+  std::vector<std::uint32_t> gains_version_;
+  std::vector<std::int64_t> last_applied_;
+  std::vector<std::uint64_t> missed_;
+  Trace trace_;
+  std::uint64_t ticks_ = 0;
+  std::uint64_t ticks_done_ = 0;
+  std::uint64_t stale_ = 0;
+  std::uint64_t foreign_ = 0;
+  std::uint64_t late_applied_ = 0;
+  std::uint64_t zero_hold_ticks_ = 0;
+  std::uint64_t overruns_ = 0;
+  std::int64_t max_start_lateness_ns_ = 0;
+  bool zero_hold_ = false;
+};
+
+}  // namespace
+
+int run_plant(const PlantNodeOptions& options, dds::Notifier& wake,
+              const dds::ShutdownSignal& shutdown) {
+  PlantNode node(options, wake);
+  return node.run(shutdown);
+}
+
+}  // namespace jointnet::runtime

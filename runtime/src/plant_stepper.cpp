@@ -1,0 +1,42 @@
+#include "jointnet/runtime/plant_stepper.hpp"
+
+#include <string>
+
+#include "jointnet/plant/errors.hpp"
+#include "jointnet/plant/linearization.hpp"
+
+namespace jointnet::runtime {
+
+Eigen::VectorXd initial_state_for(const plant::RobotModel& model, const PlantOptions& options) {
+  const int n = model.num_joints();
+  if (options.initial_state.size() == 0) return plant::linearize_at_home(model).equilibrium.x;
+  if (options.initial_state.size() != 4 * n) {
+    throw plant::ConfigError("plant options: initial_state has " +
+                             std::to_string(options.initial_state.size()) +
+                             " entries, expected 4n = " + std::to_string(4 * n));
+  }
+  if (!options.initial_state.allFinite())
+    throw plant::ConfigError("plant options: initial_state has a non-finite entry");
+  return options.initial_state;
+}
+
+PlantStepper::PlantStepper(const plant::RobotModel& model, const PlantOptions& options)
+    : n_(model.num_joints()),
+      period_s_(model.sample_period_s()),
+      sim_(model, initial_state_for(model, options), options.simulator),
+      sensors_(model, options.ideal_sensors ? plant::SensorSwitches::all_ideal()
+                                            : plant::SensorSwitches{}),
+      measured_(Eigen::VectorXd::Zero(4 * model.num_joints())) {
+  sensors_.reset(sim_.state());
+}
+
+const Eigen::VectorXd& PlantStepper::measure() noexcept {
+  sensors_.measure(sim_.state(), measured_);
+  return measured_;
+}
+
+plant::SimStatus PlantStepper::advance(const Eigen::VectorXd& u, double duration_s) noexcept {
+  return sim_.advance(u, duration_s);
+}
+
+}  // namespace jointnet::runtime

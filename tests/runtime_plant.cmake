@@ -1,0 +1,7 @@
+# Tests of the runtime component (runtime/): the in-process closed loop, the trace CSV, and
+# jointnet-plant + jointnet-agent processes over real DDS in lockstep. Paths relative to tests/.
+set(_rp ${CMAKE_CURRENT_LIST_DIR})
+
+jointnet_unit_test(NAME runtime_closed_loop_test SOURCES ${_rp}/unit/runtime_closed_loop_test.cpp
+                   LIBS jointnet::runtime jointnet::designer)
+target_include_directories(runtime_closed_loop_test PRIVATE ${_rp}/integration)
