@@ -55,3 +55,18 @@ sensors:
     ideal: false
   position_noise_std_rad: 0.0   # optional white noise on measured positions (before quantization)
   noise_seed: 1
+
+# Design weights of the decentralized LMI-LQR gains (paper section IV-B), read by the designer
+# (jointnet design); every key is optional and defaults to these values. Lists are per joint in
+# original state order: Q = diag{q_link_position, q_link_velocity, q_motor_position,
+# q_motor_velocity, q_integrator}, R = diag{r}.
+design:
+  q_link_position: [10, 10, 10, 1]      # 10 x Q1, Q1 = [1, 1, 1, 0.1]
+  q_link_velocity: [0.1, 0.1, 0.1, 0.1]
+  q_motor_position: [10, 10, 10, 10]
+  q_motor_velocity: [0.1, 0.1, 0.1, 0.1]
+  q_integrator: [0.5, 0.5, 0.5, 0.5]
+  r: [2, 4, 4, 2]                        # 1/V^2
+  beta: 0.01                             # noise variance of eq. (12)
+  delta: 0.99999                         # LMI disc radius of eq. (14), in (0, 1]
+  integrator_on: motor_position          # motor_position | link_position (eq. 5)
