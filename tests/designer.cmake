@@ -5,3 +5,5 @@ jointnet_unit_test(NAME designer_math_test SOURCES unit/designer_math_test.cpp
                    LIBS jointnet::designer)
 jointnet_unit_test(NAME designer_lmi_test SOURCES unit/designer_lmi_test.cpp
                    LIBS jointnet::designer)
+jointnet_unit_test(NAME designer_io_test SOURCES unit/designer_io_test.cpp
+                   LIBS jointnet::designer)

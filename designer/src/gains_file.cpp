@@ -91,7 +91,8 @@ void write_gains_yaml(const std::filesystem::path& path, const GainSet& gains) {
   if (!f) throw ConfigError(path.string() + ": cannot write the gains file");
 }
 
-GainSet load_gains_yaml(const std::filesystem::path& path, int expected_joints) {
+namespace {
+GainSet load_gains_yaml_impl(const std::filesystem::path& path, int expected_joints) {
   const std::string file = path.string();
   if (!std::filesystem::exists(path)) throw ConfigError(file + ": gains file not found");
   YAML::Node root;
@@ -161,6 +162,16 @@ GainSet load_gains_yaml(const std::filesystem::path& path, int expected_joints) 
                       " joints, got " + std::to_string(g.joints.size()));
   }
   return g;
+}
+
+}  // namespace
+
+GainSet load_gains_yaml(const std::filesystem::path& path, int expected_joints) {
+  try {
+    return load_gains_yaml_impl(path, expected_joints);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path.string() + ": unexpected YAML structure: " + e.what());
+  }
 }
 
 }  // namespace jointnet::designer

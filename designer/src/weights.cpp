@@ -127,7 +127,8 @@ void validate_weights(const DesignWeights& w, int n, const std::string& source) 
   }
 }
 
-DesignWeights load_design_weights(const std::filesystem::path& yaml_path, int n) {
+namespace {
+DesignWeights load_design_weights_impl(const std::filesystem::path& yaml_path, int n) {
   const std::string file = yaml_path.string();
   DesignWeights w = default_weights(n);
   YAML::Node root;
@@ -191,6 +192,16 @@ DesignWeights load_design_weights(const std::filesystem::path& yaml_path, int n)
   }
   validate_weights(w, n, file + ": design");
   return w;
+}
+
+}  // namespace
+
+DesignWeights load_design_weights(const std::filesystem::path& yaml_path, int n) {
+  try {
+    return load_design_weights_impl(yaml_path, n);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(yaml_path.string() + ": unexpected YAML structure: " + e.what());
+  }
 }
 
 }  // namespace jointnet::designer
