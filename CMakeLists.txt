@@ -4,7 +4,6 @@ project(jointnet VERSION 0.1.0 LANGUAGES C CXX)
 # --- Options ---------------------------------------------------------------------------------
 option(JOINTNET_BUILD_TESTS "Build the unit and integration tests" ON)
 option(JOINTNET_BUILD_BENCH "Build the benchmarks in bench/" ON)
-option(JOINTNET_BUILD_RUNTIME "Build the DDS runtime (idl/, agents/)" ON)
 option(JOINTNET_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 set(JOINTNET_SANITIZE "" CACHE STRING "Sanitizers to enable, e.g. address,undefined")
 
@@ -42,17 +41,11 @@ find_program(JOINTNET_FASTDDSGEN fastddsgen REQUIRED)
 include(cmake/JointnetIdl.cmake)
 
 # --- Components (one-way dependency order: idl -> plant -> designer -> deploy; agents -> idl) ---
-if(JOINTNET_BUILD_RUNTIME)
-  add_subdirectory(idl)
-endif()
+add_subdirectory(idl)
 add_subdirectory(plant)
-if(JOINTNET_BUILD_RUNTIME)
-  add_subdirectory(agents)
-endif()
+add_subdirectory(agents)
 add_subdirectory(designer)
-if(JOINTNET_BUILD_RUNTIME)
-  add_subdirectory(runtime)
-endif()
+add_subdirectory(runtime)
 add_subdirectory(deploy)
 
 if(JOINTNET_BUILD_TESTS)

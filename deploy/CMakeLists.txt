@@ -1,9 +1,9 @@
 # jointnet::deploy: what the launcher computes from a run (metrics, percentiles), testable alone.
-add_library(jointnet_deploy src/metrics.cpp)
+add_library(jointnet_deploy src/metrics.cpp src/experiment.cpp)
 add_library(jointnet::deploy ALIAS jointnet_deploy)
 target_include_directories(jointnet_deploy PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                   $<INSTALL_INTERFACE:include>)
-target_link_libraries(jointnet_deploy PRIVATE Eigen3::Eigen jointnet_warnings)
+target_link_libraries(jointnet_deploy PUBLIC jointnet::agents PRIVATE Eigen3::Eigen yaml-cpp jointnet_warnings)
 
 # The `jointnet` command: one executable, one subcommand per file in cli/.
 add_executable(jointnet
