@@ -5,3 +5,13 @@ set(_rp ${CMAKE_CURRENT_LIST_DIR})
 jointnet_unit_test(NAME runtime_closed_loop_test SOURCES ${_rp}/unit/runtime_closed_loop_test.cpp
                    LIBS jointnet::runtime jointnet::designer)
 target_include_directories(runtime_closed_loop_test PRIVATE ${_rp}/integration)
+
+jointnet_unit_test(NAME runtime_plant_integration_test
+                   SOURCES ${_rp}/integration/runtime_plant_integration_test.cpp
+                   LIBS jointnet::runtime jointnet::designer jointnet::dds nlohmann_json::nlohmann_json
+                   LABELS integration)
+target_include_directories(runtime_plant_integration_test PRIVATE ${_rp}/integration)
+add_dependencies(runtime_plant_integration_test jointnet-plant jointnet-agent)
+target_compile_definitions(runtime_plant_integration_test PRIVATE
+  JOINTNET_PLANT_EXE="$<TARGET_FILE:jointnet-plant>"
+  JOINTNET_AGENT_EXE="$<TARGET_FILE:jointnet-agent>")

@@ -1,0 +1,373 @@
+// jointnet-plant and n jointnet-agent processes over real DDS on loopback (own domain ids, each
+// process in its own process group, /dev/shm cleaned): lockstep equals the in-process closed loop
+// tick by tick; the lockstep and discovery timeouts fail loudly naming what is missing; a short
+// realtime run reports latencies; SIGTERM stops the plant cleanly with its trace written.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "jointnet/dds/participant.hpp"
+#include "jointnet/dds/shm_cleanup.hpp"
+#include "jointnet/runtime/closed_loop.hpp"
+#include "jointnet/runtime/trace.hpp"
+#include "runtime_test_support.hpp"
+
+extern char** environ;
+
+namespace jointnet {
+namespace {
+
+using namespace std::chrono_literals;
+using runtime_test::arm_design;
+using runtime_test::kArm;
+using runtime_test::step_references;
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+/// A child process in its own process group; stdout and stderr to files.
+class Process {
+ public:
+  Process(std::vector<std::string> args, const std::string& name) {
+    out_ = ::testing::TempDir() + "/" + name + ".out";
+    err_ = ::testing::TempDir() + "/" + name + ".log";
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawnattr_t attr;
+    posix_spawnattr_init(&attr);
+    posix_spawnattr_setpgroup(&attr, 0);
+    sigset_t none;
+    sigemptyset(&none);
+    posix_spawnattr_setsigmask(&attr, &none);
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK);
+    if (posix_spawn(&pid_, args[0].c_str(), &fa, &attr, argv.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&fa);
+    posix_spawnattr_destroy(&attr);
+  }
+  ~Process() { stop(); }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  /// Waits for the exit (up to `timeout`, then SIGKILLs the group). Exit status, -1 if killed.
+  int wait(std::chrono::milliseconds timeout) {
+    if (pid_ <= 0) return code_;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    int status = 0;
+    for (;;) {
+      if (waitpid(pid_, &status, WNOHANG) == pid_) break;
+      if (std::chrono::steady_clock::now() > deadline) {
+        kill(-pid_, SIGKILL);
+        waitpid(pid_, &status, 0);
+        pid_ = -1;
+        return code_ = -1;
+      }
+      std::this_thread::sleep_for(5ms);  // polling the child's exit, bounded by the deadline
+    }
+    pid_ = -1;
+    return code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  void signal(int sig) {
+    if (pid_ > 0) kill(-pid_, sig);
+  }
+  /// SIGTERM and wait up to 10 s.
+  int stop() {
+    signal(SIGTERM);
+    return wait(10s);
+  }
+  bool started() const { return pid_ > 0; }
+  std::string out() const { return slurp(out_); }
+  std::string log() const { return slurp(err_); }
+  /// Waits until the stderr log contains `text` (or the process exits, or `timeout`).
+  bool wait_log(const std::string& text, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (log().find(text) != std::string::npos) return true;
+      if (pid_ > 0 && waitpid(pid_, nullptr, WNOHANG) == pid_) {  // died: no reap of code needed
+        pid_ = -1;
+        return log().find(text) != std::string::npos;
+      }
+      std::this_thread::sleep_for(10ms);  // polling a file, bounded by the deadline
+    }
+    return false;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int code_ = -1;
+  std::string out_, err_;
+};
+
+std::unique_ptr<Process> start_agent(int joint, int domain) {
+  return std::make_unique<Process>(
+      std::vector<std::string>{JOINTNET_AGENT_EXE, "--joint", std::to_string(joint), "--domain",
+                               std::to_string(domain), "--status-period-ms", "50"},
+      "runtime_agent_" + std::to_string(domain) + "_" + std::to_string(joint));
+}
+
+std::unique_ptr<Process> start_plant(int domain, std::vector<std::string> extra,
+                                     const std::string& name) {
+  std::vector<std::string> args = {JOINTNET_PLANT_EXE, "--robot", kArm, "--domain",
+                                   std::to_string(domain)};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return std::make_unique<Process>(args, name);
+}
+
+dds::ReferenceKind to_dds(agents::ReferenceKind k) {
+  switch (k) {
+    case agents::ReferenceKind::kStep: return dds::ReferenceKind::kStep;
+    case agents::ReferenceKind::kSine: return dds::ReferenceKind::kSine;
+    case agents::ReferenceKind::kCosine: return dds::ReferenceKind::kCosine;
+    case agents::ReferenceKind::kHold: break;
+  }
+  return dds::ReferenceKind::kHold;
+}
+
+/// The test's participant: publishes references and gains (as the launcher and designer would)
+/// and watches the agents' status.
+struct Harness {
+  explicit Harness(int domain)
+      : participant({"jointnet-runtime-test", domain, "", dds::kDefaultParticipantProfile}),
+        gains(participant), references(participant), status(participant, &wake) {}
+
+  /// Waits until every joint 1..n has a status satisfying pred.
+  template <class Pred>
+  bool wait_all(int n, Pred pred, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    std::vector<bool> ok(static_cast<std::size_t>(n), false);
+    dds::Received<dds::StatusSample> s;
+    for (;;) {
+      const auto seen = wake.generation();
+      while (status.take(s)) {
+        const int i = s.value.joint_id - 1;
+        if (i >= 0 && i < n && pred(s.value)) ok[static_cast<std::size_t>(i)] = true;
+      }
+      if (std::all_of(ok.begin(), ok.end(), [](bool b) { return b; })) return true;
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      wake.wait_until(seen, deadline);
+    }
+  }
+
+  /// References first (confirmed by each agent's status message), then the gains (confirmed by
+  /// active_version), so that every agent has both before the plant's tick 0.
+  void configure(const std::vector<agents::Gains>& g, const std::vector<agents::ReferenceSpec>& refs) {
+    const int n = static_cast<int>(g.size());
+    ASSERT_TRUE(references.wait_for_matched(n, 20s)) << "agents' reference readers not matched";
+    ASSERT_TRUE(gains.wait_for_matched(n, 20s)) << "agents' gains readers not matched";
+    for (int i = 0; i < n; ++i) {
+      const auto& r = refs[static_cast<std::size_t>(i)];
+      dds::ReferenceSample s;
+      s.joint_id = static_cast<std::uint16_t>(i + 1);
+      s.version = r.version;
+      s.kind = to_dds(r.kind);
+      s.amplitude_rad = r.amplitude_rad;
+      s.frequency_hz = r.frequency_hz;
+      s.offset_rad = r.offset_rad;
+      s.period_s = r.period_s;
+      s.start_tick = r.start_tick;
+      ASSERT_TRUE(references.write(s));
+    }
+    ASSERT_TRUE(wait_all(n, [](const dds::StatusSample& s) {
+      return s.message.rfind("reference v1", 0) == 0;
+    }, 20s)) << "not every agent reported reference v1";
+    for (int i = 0; i < n; ++i) {
+      const auto& k = g[static_cast<std::size_t>(i)];
+      dds::GainsSample s;
+      s.joint_id = k.joint_id;
+      s.version = k.version;
+      s.k.assign(k.k.begin(), k.k.end());
+      s.feedforward = k.feedforward;
+      s.voltage_limit_v = k.voltage_limit_v;
+      s.activation_tick = 0;
+      s.integrate_link_position = k.integrate_link_position;
+      ASSERT_TRUE(gains.write(s));
+    }
+    ASSERT_TRUE(wait_all(n, [](const dds::StatusSample& s) { return s.active_version == 1; }, 20s))
+        << "not every agent activated gains v1";
+  }
+
+  dds::Notifier wake;
+  dds::Participant participant;
+  dds::Writer<dds::GainsTopic> gains;
+  dds::Writer<dds::ReferenceTopic> references;
+  dds::Reader<dds::StatusTopic> status;
+};
+
+class RuntimePlant : public ::testing::Test {
+ protected:
+  void SetUp() override { dds::clean_shm(); }
+  void TearDown() override { dds::clean_shm(); }
+};
+
+TEST_F(RuntimePlant, LockstepOverDdsEqualsTheInProcessLoopTickByTick) {
+  constexpr int kDomain = 181;
+  const auto robot = plant::RobotModel::load(kArm);
+  const int n = robot.num_joints();
+  const auto& design = arm_design();
+  // A 2 s step experiment: 10 degrees on every joint at tick 50, real (quantized, filtered)
+  // sensors, so the comparison covers the sensor model too.
+  const auto refs = step_references(n, -1, 10.0 * kDeg, 50, robot.sample_period_s());
+
+  std::vector<std::unique_ptr<Process>> agents;
+  for (int i = 1; i <= n; ++i) agents.push_back(start_agent(i, kDomain));
+  for (auto& a : agents) ASSERT_TRUE(a->started());
+  Harness h(kDomain);
+  h.configure(design.gains, refs);
+  if (HasFatalFailure()) return;
+
+  const std::string trace_path = ::testing::TempDir() + "/runtime_lockstep_trace.csv";
+  std::filesystem::remove(trace_path);
+  auto plant = start_plant(kDomain, {"--mode", "lockstep", "--duration", "2", "--trace", trace_path,
+                                     "--lockstep-timeout-ms", "5000", "--require-gains", "--quiet"},
+                           "runtime_plant_lockstep");
+  const int rc = plant->wait(180s);
+  ASSERT_EQ(rc, 0) << plant->log();
+  const auto summary = nlohmann::json::parse(plant->out());
+  EXPECT_EQ(summary["ticks"], 2000);
+  EXPECT_EQ(summary["stale_commands"], 0);
+
+  const runtime::Trace dds_trace = runtime::read_trace_csv(trace_path);
+  runtime::ClosedLoopOptions o;
+  o.ticks = 2000;
+  const runtime::Trace ref = runtime::run_closed_loop_in_process(robot, design.gains, refs, o);
+  ASSERT_EQ(dds_trace.rows, ref.rows);
+  ASSERT_EQ(dds_trace.num_joints, n);
+  double worst_state = 0.0, worst_u = 0.0;
+  for (std::size_t k = 0; k < ref.rows; ++k) {
+    const auto r = static_cast<Eigen::Index>(k);
+    ASSERT_EQ(dds_trace.tick[k], k);
+    ASSERT_EQ(dds_trace.time_s[k], ref.time_s[k]) << "tick " << k;
+    for (Eigen::Index j = 0; j < 4 * n; ++j) {
+      const double dt = std::abs(dds_trace.x_true(r, j) - ref.x_true(r, j));
+      const double dm = std::abs(dds_trace.x_measured(r, j) - ref.x_measured(r, j));
+      worst_state = std::max({worst_state, dt, dm});
+      ASSERT_LE(dt, 1e-12) << "true state " << j << " at tick " << k;
+      ASSERT_LE(dm, 1e-12) << "measured state " << j << " at tick " << k;
+    }
+    for (int i = 0; i < n; ++i) {
+      const double du = std::abs(dds_trace.u(r, i) - ref.u(r, i));
+      worst_u = std::max(worst_u, du);
+      ASSERT_LE(du, 1e-12) << "u" << i + 1 << " at tick " << k;
+      ASSERT_EQ(dds_trace.reference(r, i), ref.reference(r, i)) << "r" << i + 1 << " at tick " << k;
+    }
+  }
+  std::printf("[ lockstep vs in-process ] %zu ticks x %d joints: max |dx| = %.3g, max |du| = %.3g\n",
+              ref.rows, n, worst_state, worst_u);
+  // The experiment is a real closed loop: every motor position (the integrator's, eq. 5)
+  // followed its 10 degree step, and no link went far beyond it.
+  for (int i = 0; i < n; ++i) {
+    EXPECT_NEAR(ref.theta(ref.rows - 1, i), 10.0 * kDeg, 2.0 * kDeg) << "joint " << i + 1;
+    EXPECT_LT(ref.x_true.col(i).cwiseAbs().maxCoeff(), 20.0 * kDeg) << "joint " << i + 1;
+  }
+  for (auto& a : agents) EXPECT_EQ(a->stop(), 0) << a->log();
+}
+
+TEST_F(RuntimePlant, LockstepTimeoutFailsNamingTheMissingJoint) {
+  constexpr int kDomain = 182;
+  const auto robot = plant::RobotModel::load(kArm);
+  const int n = robot.num_joints();
+  // Agents for joints 1..n-1 only; the test's participant stands in for joint n's reader/writer
+  // (so discovery completes) but never answers.
+  std::vector<std::unique_ptr<Process>> agents;
+  for (int i = 1; i < n; ++i) agents.push_back(start_agent(i, kDomain));
+  dds::Participant p({"jointnet-runtime-test-silent", kDomain, "", dds::kDefaultParticipantProfile});
+  dds::Reader<dds::StateTopic> states(p, nullptr, dds::joint_filter(static_cast<std::uint16_t>(n)));
+  dds::Writer<dds::CommandTopic> silent(p);
+  auto plant = start_plant(kDomain, {"--mode", "lockstep", "--duration", "1",
+                                     "--lockstep-timeout-ms", "500"},
+                           "runtime_plant_timeout");
+  const int rc = plant->wait(60s);
+  const std::string log = plant->log();
+  EXPECT_EQ(rc, 3) << log;
+  EXPECT_NE(log.find("lockstep timeout"), std::string::npos) << log;
+  EXPECT_NE(log.find("joint(s) " + std::to_string(n) + " "), std::string::npos) << log;
+  for (auto& a : agents) EXPECT_EQ(a->stop(), 0) << a->log();
+}
+
+TEST_F(RuntimePlant, DiscoveryTimeoutFailsWithAClearMessage) {
+  constexpr int kDomain = 183;
+  auto plant = start_plant(kDomain, {"--discovery-timeout-ms", "800"}, "runtime_plant_alone");
+  const int rc = plant->wait(30s);
+  const std::string log = plant->log();
+  EXPECT_EQ(rc, 2) << log;
+  EXPECT_NE(log.find("0 of 4 state readers"), std::string::npos) << log;
+  EXPECT_NE(log.find("domain 183"), std::string::npos) << log;
+}
+
+TEST_F(RuntimePlant, RealtimeRunReportsLatencyAndStopsCleanlyOnSigterm) {
+  constexpr int kDomain = 184;
+  const auto robot = plant::RobotModel::load(kArm);
+  const int n = robot.num_joints();
+  const auto& design = arm_design();
+  const auto refs = step_references(n, 0, 1.0 * kDeg, 100, robot.sample_period_s());
+  std::vector<std::unique_ptr<Process>> agents;
+  for (int i = 1; i <= n; ++i) agents.push_back(start_agent(i, kDomain));
+  Harness h(kDomain);
+  h.configure(design.gains, refs);
+  if (HasFatalFailure()) return;
+
+  // A 1 s realtime run to its end.
+  const std::string trace_path = ::testing::TempDir() + "/runtime_realtime_trace.csv";
+  auto plant = start_plant(kDomain, {"--mode", "realtime", "--duration", "1", "--trace", trace_path,
+                                     "--quiet"},
+                           "runtime_plant_realtime");
+  ASSERT_EQ(plant->wait(60s), 0) << plant->log();
+  const auto s = nlohmann::json::parse(plant->out());
+  std::printf("[ realtime 1 s ] %s\n", s.dump().c_str());
+  EXPECT_EQ(s["ticks"], 1000);
+  const auto& lat = s["latency_us"];
+  ASSERT_TRUE(lat.contains("p50")) << s.dump();
+  // Every command that arrived is in the percentiles; missed ones are counted, not lost.
+  EXPECT_GE(lat["count"].get<int>() + s["missed_commands"].get<int>(), 1000 * n - 4 * n);
+  EXPECT_GT(lat["p50"].get<double>(), 0.0);
+  EXPECT_LE(lat["p50"].get<double>(), lat["p99"].get<double>());
+  EXPECT_LE(lat["p99"].get<double>(), lat["max"].get<double>());
+  const runtime::Trace tr = runtime::read_trace_csv(trace_path);
+  ASSERT_EQ(tr.rows, 1000u);
+  ASSERT_TRUE(tr.has_latency());
+  // Stable and tracking (motor positions, which the integrator drives to r): joint 1 near its
+  // 1 degree step at the end, the other joints near home.
+  EXPECT_NEAR(tr.theta(tr.rows - 1, 0), 1.0 * kDeg, 0.5 * kDeg);
+  for (int i = 1; i < n; ++i) EXPECT_LT(std::abs(tr.theta(tr.rows - 1, i)), 0.5 * kDeg);
+
+  // A long run stopped by SIGTERM once it runs: exit 130, summary and partial trace written.
+  const std::string part_path = ::testing::TempDir() + "/runtime_realtime_sigterm.csv";
+  auto longer = start_plant(kDomain, {"--mode", "realtime", "--duration", "60", "--trace",
+                                      part_path},
+                            "runtime_plant_sigterm");
+  ASSERT_TRUE(longer->wait_log("running", 30s)) << longer->log();
+  longer->signal(SIGTERM);
+  EXPECT_EQ(longer->wait(10s), 130) << longer->log();
+  EXPECT_NE(longer->log().find("interrupted by signal"), std::string::npos) << longer->log();
+  const auto partial = runtime::read_trace_csv(part_path);
+  EXPECT_GT(partial.rows, 0u);
+  EXPECT_LT(partial.rows, 60000u);
+  for (auto& a : agents) EXPECT_EQ(a->stop(), 0) << a->log();
+}
+
+}  // namespace
+}  // namespace jointnet
