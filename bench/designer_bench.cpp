@@ -1,0 +1,102 @@
+// Designer benchmark (issue 3, section 5). Wall time (CSDP runs in a child process), medians over
+// repetitions. Workloads:
+//   BM_Arm/<structure>         the 4-joint CompAct arm (models/compact_arm.yaml), design only
+//                              (model built once): decentralized LMI, centralized LMI, DARE
+//   BM_ChainLmi/<n>            decentralized LMI on write_synthetic_chain(n), n = 2..32
+//   BM_ChainDare/<n>           the DARE LQR on the same model: the in-run baseline
+// Counters: CSDP iterations, return code, attempts, decision variables.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include "jointnet/designer/design.hpp"
+#include "jointnet/designer/lmi_design.hpp"
+#include "jointnet/designer/riccati.hpp"
+#include "jointnet/plant/robot_model.hpp"
+#include "jointnet/plant/synthetic_chain.hpp"
+
+namespace jd = jointnet::designer;
+namespace fs = std::filesystem;
+
+namespace {
+
+const jd::AugmentedModel& arm_model() {
+  static const jd::AugmentedModel m = [] {
+    const fs::path yaml = fs::path(JOINTNET_SOURCE_DIR) / "models" / "compact_arm.yaml";
+    const auto robot = jointnet::plant::RobotModel::load(yaml);
+    return jd::augmented_model_for(robot, jd::load_design_weights(yaml, robot.num_joints()));
+  }();
+  return m;
+}
+
+const jd::AugmentedModel& chain_model(int n) {
+  static std::map<int, std::unique_ptr<jd::AugmentedModel>> cache;
+  auto& slot = cache[n];
+  if (!slot) {
+    const fs::path dir = fs::temp_directory_path() / "jointnet_designer_bench";
+    fs::create_directories(dir);
+    const fs::path yaml = jointnet::plant::write_synthetic_chain(dir, n);
+    const auto robot = jointnet::plant::RobotModel::load(yaml);
+    slot = std::make_unique<jd::AugmentedModel>(
+        jd::augmented_model_for(robot, jd::default_weights(n)));
+  }
+  return *slot;
+}
+
+void report(benchmark::State& state, const jd::LmiSolveInfo& info) {
+  state.counters["csdp_iterations"] = info.iterations;
+  state.counters["csdp_code"] = info.solver_code;
+  state.counters["attempts"] = info.attempts;
+  state.counters["decision_vars"] = info.decision_variables;
+  state.counters["csdp_child_ms"] = info.csdp_ms;
+}
+
+void BM_Arm(benchmark::State& state) {
+  const auto& m = arm_model();
+  const int which = static_cast<int>(state.range(0));
+  jd::LmiOptions o;
+  o.structure = which == 0 ? jd::LmiStructure::kDecentralized : jd::LmiStructure::kCentralized;
+  for (auto _ : state) {
+    if (which == 2) {
+      auto r = jd::solve_dare(m.A, m.B, m.Q, m.R);
+      benchmark::DoNotOptimize(r.K.data());
+    } else {
+      auto r = jd::design_lmi(m, o);
+      benchmark::DoNotOptimize(r.K.data());
+      report(state, r.info);
+    }
+  }
+  state.SetLabel(which == 0 ? "decentralized LMI" : which == 1 ? "centralized LMI" : "DARE");
+}
+BENCHMARK(BM_Arm)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ChainLmi(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto& m = chain_model(n);
+  jd::LmiOptions o;
+  o.accept_reduced_accuracy = true;  // recorded in csdp_code; verified either way
+  o.timeout_s = 7200.0;
+  for (auto _ : state) {
+    auto r = jd::design_lmi(m, o);
+    benchmark::DoNotOptimize(r.K.data());
+    report(state, r.info);
+  }
+}
+BENCHMARK(BM_ChainLmi)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+void BM_ChainDare(benchmark::State& state) {
+  const auto& m = chain_model(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    auto r = jd::solve_dare(m.A, m.B, m.Q, m.R);
+    benchmark::DoNotOptimize(r.K.data());
+  }
+}
+BENCHMARK(BM_ChainDare)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
