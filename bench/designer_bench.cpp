@@ -7,11 +7,14 @@
 // Counters: CSDP iterations, return code, attempts, decision variables.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <filesystem>
+#include <string>
 #include <map>
 #include <memory>
 
 #include "jointnet/designer/design.hpp"
+#include "jointnet/designer/errors.hpp"
 #include "jointnet/designer/lmi_design.hpp"
 #include "jointnet/designer/riccati.hpp"
 #include "jointnet/plant/robot_model.hpp"
@@ -78,14 +81,27 @@ void BM_ChainLmi(benchmark::State& state) {
   jd::LmiOptions o;
   o.accept_reduced_accuracy = true;  // recorded in csdp_code; verified either way
   o.timeout_s = 7200.0;
+  std::string label = "solved";
   for (auto _ : state) {
-    auto r = jd::design_lmi(m, o);
-    benchmark::DoNotOptimize(r.K.data());
-    report(state, r.info);
+    // Manual time so that a design that ends in an infeasibility certificate is timed too.
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      auto r = jd::design_lmi(m, o);
+      benchmark::DoNotOptimize(r.K.data());
+      report(state, r.info);
+      label = r.info.solver_status;
+    } catch (const jd::InfeasibleError& e) {
+      label = std::string("INFEASIBLE: ") + e.what();
+    } catch (const jd::SolverError& e) {
+      label = "SOLVER ERROR (code " + std::to_string(e.code()) + "): " + e.what();
+    }
+    state.SetIterationTime(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
+  state.SetLabel(label.substr(0, 100));
 }
 BENCHMARK(BM_ChainLmi)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->UseManualTime();
 
 void BM_ChainDare(benchmark::State& state) {
   const auto& m = chain_model(static_cast<int>(state.range(0)));
