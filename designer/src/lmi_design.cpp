@@ -229,7 +229,14 @@ LmiResult design_lmi_once(const AugmentedModel& model, const LmiOptions& options
     os << "the LMI design is infeasible: CSDP returned " << sol.code << " (\""
        << csdp_status_text(sol.code) << "\"): no "
        << (decentralized ? "decentralized " : "") << "gain keeps the closed-loop eigenvalues "
-       << "inside the disc of radius delta = " << delta << " with these weights";
+       << "inside the disc of radius delta = " << delta
+       << (decentralized ? " with a block-diagonal covariance bound P (the method's sufficient "
+                           "condition)"
+                         : "");
+    const auto at = sol.output.find("Certificate of");
+    if (at != std::string::npos) {
+      os << " (CSDP: " << sol.output.substr(at, sol.output.find('\n', at) - at) << ")";
+    }
     throw InfeasibleError(os.str());
   }
   if (sol.code != 0 && sol.code != 3) {

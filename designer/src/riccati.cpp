@@ -107,7 +107,9 @@ DareResult solve_dare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const 
     Hk = 0.5 * (Hn + Hn.transpose());
     Gk = 0.5 * (Gn + Gn.transpose());
     Ak = An;
-    if (change < 1e-15 || An.norm() < 1e-300) {
+    // Converged when H_k no longer moves and A_k (the doubled closed loop) has died out; Newton
+    // refines the result below.
+    if ((change < 1e-14 && An.norm() < 1e-6 * std::max(1.0, A.norm())) || An.norm() < 1e-300) {
       converged = true;
       break;
     }

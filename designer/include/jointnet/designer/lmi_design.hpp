@@ -94,8 +94,10 @@ int lmi_decision_variables(int num_joints, LmiStructure structure);
 /// exit(), a crash or a hang (timeout_s) becomes a SolverError instead of taking the caller down.
 ///
 /// Throws ConfigError on bad options, InfeasibleError when CSDP reports the LMI infeasible
-/// (e.g. δ too small), SolverError with CSDP's code and words on any other failure or when the
-/// verification fails.
+/// (code 1/2, e.g. δ too small; the message carries CSDP's certificate line), SolverError with
+/// CSDP's code and words on any other failure (codes 4-9; code 3 unless accepted, see
+/// LmiOptions), when CSDP exits/crashes/times out, or when the verification fails (code 100 for
+/// a code-0 answer that fails it).
 LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options = {});
 
 std::string csdp_status_text(int code);
