@@ -9,9 +9,9 @@
 
 #include <chrono>
 #include <filesystem>
-#include <string>
 #include <map>
 #include <memory>
+#include <string>
 
 #include "jointnet/designer/design.hpp"
 #include "jointnet/designer/errors.hpp"
@@ -100,7 +100,13 @@ void BM_ChainLmi(benchmark::State& state) {
   }
   state.SetLabel(label.substr(0, 100));
 }
-BENCHMARK(BM_ChainLmi)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_ChainLmi)
+    ->Arg(2)
+    ->Arg(4)
+    ->Arg(8)
+    ->Arg(16)
+    ->Arg(32)
+    ->Unit(benchmark::kMillisecond)
     ->UseManualTime();
 
 void BM_ChainDare(benchmark::State& state) {
@@ -110,7 +116,13 @@ void BM_ChainDare(benchmark::State& state) {
     benchmark::DoNotOptimize(r.K.data());
   }
 }
-BENCHMARK(BM_ChainDare)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_ChainDare)
+    ->Arg(2)
+    ->Arg(4)
+    ->Arg(8)
+    ->Arg(16)
+    ->Arg(32)
+    ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
 }  // namespace

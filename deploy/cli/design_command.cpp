@@ -82,8 +82,9 @@ void run(const Options& o) {
   const jd::Design d = jd::design_gains(model, structure, lmi_options);
   const auto& a = d.analysis;
 
-  std::cout << "jointnet design: robot " << robot.name() << " (" << n << " joints), T = "
-            << model.period_s * 1e3 << " ms, structure " << jd::to_string(structure) << "\n";
+  std::cout << "jointnet design: robot " << robot.name() << " (" << n
+            << " joints), T = " << model.period_s * 1e3 << " ms, structure "
+            << jd::to_string(structure) << "\n";
   std::cout << "weights (original order [q; qd; theta; thetad; z]): Q = " << diag_string(weights.Q)
             << ", R = " << diag_string(weights.R) << ", beta = " << model.beta
             << ", delta = " << model.delta << ", integrator on " << jd::to_string(model.integrator)
@@ -101,13 +102,15 @@ void run(const Options& o) {
       std::cout << " (P " << 15 * n << ", Y " << 5 * n << ", X " << n * (n + 1) / 2 << ")";
     }
     std::cout << "\nCSDP: " << info.solver_status << " (code " << info.solver_code << "), "
-              << info.iterations << " iterations"
-              << (info.attempts > 1 ? " in 2 attempts" : "") << ", " << std::fixed
-              << std::setprecision(1) << info.solve_ms << " ms" << std::defaultfloat << "\n";
-    std::cout << std::setprecision(3) << "verification: min eig/norm of LMI (14) = " << info.lmi14_min_eig_rel
-              << " (solver form " << info.scaled_lmi14_min_eig_rel << "), of LMI (19) = "
-              << info.lmi19_min_eig_rel << "; spectral radius " << std::setprecision(8)
-              << info.spectral_radius << " < delta" << std::setprecision(6) << "\n";
+              << info.iterations << " iterations" << (info.attempts > 1 ? " in 2 attempts" : "")
+              << ", " << std::fixed << std::setprecision(1) << info.solve_ms << " ms"
+              << std::defaultfloat << "\n";
+    std::cout << std::setprecision(3)
+              << "verification: min eig/norm of LMI (14) = " << info.lmi14_min_eig_rel
+              << " (solver form " << info.scaled_lmi14_min_eig_rel
+              << "), of LMI (19) = " << info.lmi19_min_eig_rel << "; spectral radius "
+              << std::setprecision(8) << info.spectral_radius << " < delta" << std::setprecision(6)
+              << "\n";
   } else {
     solve_ms = d.lqr_solve_ms;
     std::ostringstream os;
@@ -118,8 +121,9 @@ void run(const Options& o) {
               << std::defaultfloat << "\n";
   }
 
-  std::cout << "\ngains (u_i = -K_i x_i, x_i = [q_i, qd_i, theta_i, thetad_i, z_i]; V/rad, V s/rad, "
-               "V/(rad sample)):\n";
+  std::cout
+      << "\ngains (u_i = -K_i x_i, x_i = [q_i, qd_i, theta_i, thetad_i, z_i]; V/rad, V s/rad, "
+         "V/(rad sample)):\n";
   bool decentralized_gain = true;
   for (int i = 0; i < n && decentralized_gain; ++i) {
     for (int c = 0; c < 5 * n; ++c) decentralized_gain &= (c / 5 == i) || d.K(i, c) == 0.0;
@@ -157,7 +161,8 @@ void run(const Options& o) {
               << std::abs(m.z) << "\n";
   }
   std::cout << std::setprecision(4) << "-3 dB bandwidth, reference r_i -> link position q_i:";
-  for (int i = 0; i < n; ++i) std::cout << "  joint " << i + 1 << ": " << a.bandwidth_hz(i) << " Hz";
+  for (int i = 0; i < n; ++i)
+    std::cout << "  joint " << i + 1 << ": " << a.bandwidth_hz(i) << " Hz";
   std::cout << std::setprecision(6) << "\n";
 
   if (!o.json_out.empty()) {
@@ -190,10 +195,10 @@ void run(const Options& o) {
     }
     auto modes = nlohmann::json::array();
     for (const auto& m : a.modes) {
-      modes.push_back({{"frequency_hz", m.frequency_hz},
-                       {"damping", std::isnan(m.damping) ? nlohmann::json(nullptr)
-                                                         : nlohmann::json(m.damping)},
-                       {"abs_z", std::abs(m.z)}});
+      modes.push_back(
+          {{"frequency_hz", m.frequency_hz},
+           {"damping", std::isnan(m.damping) ? nlohmann::json(nullptr) : nlohmann::json(m.damping)},
+           {"abs_z", std::abs(m.z)}});
     }
     j["modes"] = modes;
     auto bw = nlohmann::json::array();
@@ -229,15 +234,17 @@ void add_design_command(CLI::App& app) {
       "design", "design the joint gains (decentralized LMI-LQR, centralized LMI or DARE LQR)");
   auto o = std::make_shared<Options>();
   o->robot = default_robot_path();
-  cmd->add_option("--robot", o->robot, "robot description (YAML naming its URDF; its `design:` "
-                                       "section holds the weights)")
+  cmd->add_option("--robot", o->robot,
+                  "robot description (YAML naming its URDF; its `design:` "
+                  "section holds the weights)")
       ->capture_default_str();
   cmd->add_option("--structure", o->structure, "decentralized | centralized-lmi | lqr")
       ->capture_default_str();
   cmd->add_option("--json", o->json_out, "write the design report as JSON");
   cmd->add_option("--export-model", o->model_out,
                   "write the augmented, permuted model {T, A, B, Q, R, beta, delta} as JSON");
-  cmd->add_option("--gains-out", o->gains_out, "write the per-joint gains file (YAML) the agents load");
+  cmd->add_option("--gains-out", o->gains_out,
+                  "write the per-joint gains file (YAML) the agents load");
   cmd->add_flag("--accept-near-optimal", o->accept_near_optimal,
                 "accept a verified CSDP 'reduced accuracy' answer (code 3) instead of failing");
   cmd->callback([o] { run(*o); });

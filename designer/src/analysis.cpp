@@ -55,10 +55,9 @@ std::vector<ClosedLoopMode> closed_loop_modes(const AugmentedModel& model,
     m.damping = wn > 0.0 ? -s.real() / wn : std::numeric_limits<double>::quiet_NaN();
     modes.push_back(m);
   }
-  std::sort(modes.begin(), modes.end(),
-            [](const ClosedLoopMode& a, const ClosedLoopMode& b) {
-              return a.frequency_hz < b.frequency_hz;
-            });
+  std::sort(modes.begin(), modes.end(), [](const ClosedLoopMode& a, const ClosedLoopMode& b) {
+    return a.frequency_hz < b.frequency_hz;
+  });
   return modes;
 }
 

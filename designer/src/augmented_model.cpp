@@ -2,10 +2,10 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
-#include <limits>
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <sstream>
 
 #include "jointnet/designer/errors.hpp"
@@ -48,8 +48,7 @@ AugmentedModel augment(const Eigen::MatrixXd& F, const Eigen::MatrixXd& H,
                        const DesignWeights& weights, double period_s,
                        const Eigen::MatrixXd& F_minus_I) {
   if (F.rows() == 0 || F.rows() != F.cols() || F.rows() % 4 != 0) {
-    throw ConfigError("augment: F must be square 4n x 4n ([q; qd; theta; thetad]), got " +
-                      dims(F));
+    throw ConfigError("augment: F must be square 4n x 4n ([q; qd; theta; thetad]), got " + dims(F));
   }
   const int n = static_cast<int>(F.rows() / 4);
   if (H.rows() != 4 * n || H.cols() != n) {

@@ -45,8 +45,8 @@ class TempDir {
     std::vector<char> buf(tmpl.begin(), tmpl.end());
     buf.push_back('\0');
     if (mkdtemp(buf.data()) == nullptr) {
-      throw SolverError(std::string("CSDP: cannot create a temporary folder: ") +
-                            std::strerror(errno), -1);
+      throw SolverError(
+          std::string("CSDP: cannot create a temporary folder: ") + std::strerror(errno), -1);
     }
     path_ = buf.data();
   }
@@ -79,9 +79,11 @@ BlockEntries merge(const std::vector<SdpEntry>& entries, const std::vector<int>&
     out[e.block][{e.i, e.j}] += e.v;
   }
   for (auto& [b, m] : out) {
-    for (auto it = m.begin(); it != m.end();) it = (it->second == 0.0) ? m.erase(it) : std::next(it);
+    for (auto it = m.begin(); it != m.end();)
+      it = (it->second == 0.0) ? m.erase(it) : std::next(it);
   }
-  for (auto it = out.begin(); it != out.end();) it = it->second.empty() ? out.erase(it) : std::next(it);
+  for (auto it = out.begin(); it != out.end();)
+    it = it->second.empty() ? out.erase(it) : std::next(it);
   return out;
 }
 
@@ -331,13 +333,15 @@ SdpSolution solve_sdp_csdp(const SdpProblem& problem, const CsdpParams& params) 
   if (timed_out) {
     std::ostringstream os;
     os << "CSDP did not finish within " << params.timeout_s
-       << " s and was stopped; its last output:\n" << tail(sol.output, 5);
+       << " s and was stopped; its last output:\n"
+       << tail(sol.output, 5);
     throw SolverError(os.str(), -SIGKILL);
   }
   if (WIFSIGNALED(status)) {
     std::ostringstream os;
     os << "CSDP crashed (signal " << WTERMSIG(status) << ", " << strsignal(WTERMSIG(status))
-       << "); its last output:\n" << tail(sol.output, 5);
+       << "); its last output:\n"
+       << tail(sol.output, 5);
     throw SolverError(os.str(), -WTERMSIG(status));
   }
   const int exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

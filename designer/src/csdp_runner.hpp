@@ -31,14 +31,14 @@ struct CsdpParams {
 };
 
 struct SdpSolution {
-  int code = -1;           ///< easy_sdp's return value
-  Eigen::VectorXd y;       ///< the decision variables
+  int code = -1;      ///< easy_sdp's return value
+  Eigen::VectorXd y;  ///< the decision variables
   double primal_objective = 0.0;
   double dual_objective = 0.0;
   int iterations = 0;
-  double solve_ms = 0.0;   ///< wall time from fork to the child's exit
-  double child_ms = 0.0;   ///< time inside the child (data structures + easy_sdp)
-  std::string output;      ///< CSDP's stdout
+  double solve_ms = 0.0;  ///< wall time from fork to the child's exit
+  double child_ms = 0.0;  ///< time inside the child (data structures + easy_sdp)
+  std::string output;     ///< CSDP's stdout
 };
 
 /// Solves on CSDP (easy_sdp) in a forked child: see lmi_design.hpp for why. Throws SolverError

@@ -9,9 +9,12 @@ namespace jointnet::designer {
 
 std::string to_string(Structure s) {
   switch (s) {
-    case Structure::kDecentralized: return "decentralized";
-    case Structure::kCentralizedLmi: return "centralized-lmi";
-    case Structure::kLqr: return "lqr";
+    case Structure::kDecentralized:
+      return "decentralized";
+    case Structure::kCentralizedLmi:
+      return "centralized-lmi";
+    case Structure::kLqr:
+      return "lqr";
   }
   return "?";
 }

@@ -42,9 +42,9 @@ GainSet gains_from_matrix(const Eigen::MatrixXd& K) {
     for (int c = 0; c < K.cols(); ++c) {
       if (c / kStatesPerJoint != i && K(i, c) != 0.0) {
         std::ostringstream os;
-        os << "gains_from_matrix: K is not decentralized: K(" << i << ", " << c
-           << ") = " << K(i, c) << " couples joint " << i + 1 << " to joint "
-           << c / kStatesPerJoint + 1 << " (per-joint controllers need exact zeros there)";
+        os << "gains_from_matrix: K is not decentralized: K(" << i << ", " << c << ") = " << K(i, c)
+           << " couples joint " << i + 1 << " to joint " << c / kStatesPerJoint + 1
+           << " (per-joint controllers need exact zeros there)";
         throw ConfigError(os.str());
       }
     }
@@ -59,7 +59,8 @@ Eigen::MatrixXd gains_to_matrix(const GainSet& gains) {
   Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, kStatesPerJoint * n);
   for (int i = 0; i < n; ++i) {
     const auto a = gains.joints[static_cast<std::size_t>(i)].as_array();
-    for (int c = 0; c < kStatesPerJoint; ++c) K(i, kStatesPerJoint * i + c) = a[static_cast<std::size_t>(c)];
+    for (int c = 0; c < kStatesPerJoint; ++c)
+      K(i, kStatesPerJoint * i + c) = a[static_cast<std::size_t>(c)];
   }
   return K;
 }
@@ -81,7 +82,8 @@ void write_gains_yaml(const std::filesystem::path& path, const GainSet& gains) {
     const auto a = gains.joints[i].as_array();
     out << YAML::Flow << YAML::BeginMap;
     out << YAML::Key << "joint" << YAML::Value << static_cast<int>(i + 1);
-    for (int c = 0; c < 5; ++c) out << YAML::Key << kGainKeys[c] << YAML::Value << a[static_cast<std::size_t>(c)];
+    for (int c = 0; c < 5; ++c)
+      out << YAML::Key << kGainKeys[c] << YAML::Value << a[static_cast<std::size_t>(c)];
     out << YAML::EndMap;
   }
   out << YAML::EndSeq << YAML::EndMap;
@@ -102,8 +104,9 @@ GainSet load_gains_yaml_impl(const std::filesystem::path& path, int expected_joi
     throw ConfigError(file + ": not valid YAML: " + e.what());
   }
   if (!root.IsMap()) throw ConfigError(file + ": expected a map with `format` and `joints`");
-  static const std::set<std::string> known = {"format", "robot", "structure", "integrator_on",
-                                              "period_s", "h2_cost", "sign_convention", "joints"};
+  static const std::set<std::string> known = {"format",          "robot",    "structure",
+                                              "integrator_on",   "period_s", "h2_cost",
+                                              "sign_convention", "joints"};
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
     if (!known.count(key)) throw ConfigError(file + ": " + key + ": unknown key");

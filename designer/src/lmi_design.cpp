@@ -30,14 +30,17 @@ double min_eig_rel(const Eigen::MatrixXd& M) {
 }
 
 // Adds the upper triangle of the symmetric matrix u e_sᵀ + e_s uᵀ (scaled) at offset (off, off).
-void add_sym_outer(std::vector<SdpEntry>& out, int block, int off, const Eigen::VectorXd& u,
-                   int s, double scale) {
+void add_sym_outer(std::vector<SdpEntry>& out, int block, int off, const Eigen::VectorXd& u, int s,
+                   double scale) {
   for (int k = 0; k < u.size(); ++k) {
     const double v = scale * u(k);
     if (v == 0.0) continue;
-    if (k < s) out.push_back({block, off + k, off + s, v});
-    else if (k > s) out.push_back({block, off + s, off + k, v});
-    else out.push_back({block, off + s, off + s, 2.0 * v});
+    if (k < s)
+      out.push_back({block, off + k, off + s, v});
+    else if (k > s)
+      out.push_back({block, off + s, off + k, v});
+    else
+      out.push_back({block, off + s, off + s, 2.0 * v});
   }
 }
 
@@ -61,17 +64,28 @@ Eigen::MatrixXd sqrtm_spd(const Eigen::MatrixXd& R) {
 
 std::string csdp_status_text(int code) {
   switch (code) {
-    case 0: return "Success: SDP solved";
-    case 1: return "Success: SDP is primal infeasible";
-    case 2: return "Success: SDP is dual infeasible";
-    case 3: return "Partial Success: SDP solved with reduced accuracy";
-    case 4: return "Failure: maximum iterations reached";
-    case 5: return "Failure: stuck at edge of primal feasibility";
-    case 6: return "Failure: stuck at edge of dual feasibility";
-    case 7: return "Failure: lack of progress";
-    case 8: return "Failure: X, Z, or O was singular";
-    case 9: return "Failure: detected NaN or Inf values";
-    default: return "Failure: return code " + std::to_string(code);
+    case 0:
+      return "Success: SDP solved";
+    case 1:
+      return "Success: SDP is primal infeasible";
+    case 2:
+      return "Success: SDP is dual infeasible";
+    case 3:
+      return "Partial Success: SDP solved with reduced accuracy";
+    case 4:
+      return "Failure: maximum iterations reached";
+    case 5:
+      return "Failure: stuck at edge of primal feasibility";
+    case 6:
+      return "Failure: stuck at edge of dual feasibility";
+    case 7:
+      return "Failure: lack of progress";
+    case 8:
+      return "Failure: X, Z, or O was singular";
+    case 9:
+      return "Failure: detected NaN or Inf values";
+    default:
+      return "Failure: return code " + std::to_string(code);
   }
 }
 
@@ -113,7 +127,8 @@ LmiResult design_lmi_once(const AugmentedModel& model, const LmiOptions& options
     const Eigen::MatrixXd Pc =
         solve_discrete_lyapunov(Acl, model.beta * Eigen::MatrixXd::Identity(N, N));
     if (S.size() == 0) S = Pc.diagonal().cwiseMax(1e-300).cwiseSqrt();
-    if (!(J0 > 0.0)) J0 = (model.Q * Pc).trace() + (model.R * lqr.K * Pc * lqr.K.transpose()).trace();
+    if (!(J0 > 0.0))
+      J0 = (model.Q * Pc).trace() + (model.R * lqr.K * Pc * lqr.K.transpose()).trace();
   }
   if (S.size() != N || !S.allFinite() || !(S.minCoeff() > 0.0)) {
     throw ConfigError("design_lmi: state_scaling must have " + std::to_string(N) +
@@ -143,7 +158,8 @@ LmiResult design_lmi_once(const AugmentedModel& model, const LmiOptions& options
       }
     }
     for (int i = 0; i < n; ++i) {
-      for (int c = 0; c < kStatesPerJoint; ++c) vars.push_back({VarKind::kY, i, per_joint_index(i, c)});
+      for (int c = 0; c < kStatesPerJoint; ++c)
+        vars.push_back({VarKind::kY, i, per_joint_index(i, c)});
     }
   } else {
     for (int r = 0; r < N; ++r) {
@@ -165,8 +181,9 @@ LmiResult design_lmi_once(const AugmentedModel& model, const LmiOptions& options
   prob.block_sizes = {2 * N, n + N};
   const bool literal = options.formulation == LmiFormulation::kLiteral;
   // Literal (14) in scaled states: [[P − W, (ÂP − B̂Y)/δ], [·, P]], Â = S⁻¹AS, B̂ = S⁻¹B.
-  const Eigen::MatrixXd Ahat = literal ? Eigen::MatrixXd(Si.asDiagonal() * model.A * S.asDiagonal() / delta)
-                                       : Eigen::MatrixXd();
+  const Eigen::MatrixXd Ahat =
+      literal ? Eigen::MatrixXd(Si.asDiagonal() * model.A * S.asDiagonal() / delta)
+              : Eigen::MatrixXd();
   for (int r = 0; r < N; ++r) prob.F0.push_back({0, r, r, literal ? -W(r) : -W(r) / h});
   prob.F.resize(static_cast<std::size_t>(k));
   prob.c = Eigen::VectorXd::Zero(k);
@@ -227,8 +244,8 @@ LmiResult design_lmi_once(const AugmentedModel& model, const LmiOptions& options
   if (sol.code == 2 || sol.code == 1) {
     std::ostringstream os;
     os << "the LMI design is infeasible: CSDP returned " << sol.code << " (\""
-       << csdp_status_text(sol.code) << "\"): no "
-       << (decentralized ? "decentralized " : "") << "gain keeps the closed-loop eigenvalues "
+       << csdp_status_text(sol.code) << "\"): no " << (decentralized ? "decentralized " : "")
+       << "gain keeps the closed-loop eigenvalues "
        << "inside the disc of radius delta = " << delta
        << (decentralized ? " with a block-diagonal covariance bound P (the method's sufficient "
                            "condition)"
@@ -292,7 +309,8 @@ LmiResult design_lmi_once(const AugmentedModel& model, const LmiOptions& options
     res.info.lmi14_min_eig_rel = min_eig_rel(M);
     Eigen::MatrixXd Ms(2 * N, 2 * N);
     Ms.topLeftCorner(N, N) = (-Eigen::MatrixXd(W.asDiagonal()) - At * Ph - Ph * At.transpose() +
-                              Bt * Yh + Yh.transpose() * Bt.transpose()) / h;
+                              Bt * Yh + Yh.transpose() * Bt.transpose()) /
+                             h;
     Ms.topRightCorner(N, N) = (At * Ph - Bt * Yh) / sh;
     Ms.bottomLeftCorner(N, N) = Ms.topRightCorner(N, N).transpose();
     Ms.bottomRightCorner(N, N) = Ph;
@@ -312,9 +330,10 @@ LmiResult design_lmi_once(const AugmentedModel& model, const LmiOptions& options
     std::ostringstream os;
     os << "the CSDP answer (code " << sol.code << ", \"" << csdp_status_text(sol.code)
        << "\") failed verification: min eig/norm of LMI (14) = " << res.info.lmi14_min_eig_rel
-       << " (solver form " << res.info.scaled_lmi14_min_eig_rel << "), of LMI (19) = "
-       << res.info.lmi19_min_eig_rel << " (need >= " << -tol << "), closed-loop spectral radius "
-       << res.info.spectral_radius << " (need < delta = " << delta << ")";
+       << " (solver form " << res.info.scaled_lmi14_min_eig_rel
+       << "), of LMI (19) = " << res.info.lmi19_min_eig_rel << " (need >= " << -tol
+       << "), closed-loop spectral radius " << res.info.spectral_radius
+       << " (need < delta = " << delta << ")";
     throw SolverError(os.str(), sol.code == 0 ? 100 : sol.code);
   }
   return res;
@@ -347,8 +366,9 @@ LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options) {
     res.info.attempts = 2;
   }
   if (res.info.solver_code == 3) {
-    const double gap = std::abs(res.info.primal_objective - res.info.dual_objective) /
-                       (1.0 + std::abs(res.info.primal_objective) + std::abs(res.info.dual_objective));
+    const double gap =
+        std::abs(res.info.primal_objective - res.info.dual_objective) /
+        (1.0 + std::abs(res.info.primal_objective) + std::abs(res.info.dual_objective));
     if (!options.accept_reduced_accuracy || !(gap < 1e-4)) {
       std::ostringstream os;
       os << "CSDP ended with return code 3 (\"" << csdp_status_text(3) << "\") after "
@@ -356,8 +376,9 @@ LmiResult design_lmi(const AugmentedModel& model, const LmiOptions& options) {
          << " attempt(s); relative duality gap " << gap
          << (options.accept_reduced_accuracy ? " (above 1e-4)" : "")
          << ". The answer passed verification but is not at full tolerance"
-         << (options.accept_reduced_accuracy ? "" : "; allow it with accept_reduced_accuracy "
-                                                    "(jointnet design --accept-near-optimal)");
+         << (options.accept_reduced_accuracy ? ""
+                                             : "; allow it with accept_reduced_accuracy "
+                                               "(jointnet design --accept-near-optimal)");
       throw SolverError(os.str(), 3);
     }
     std::ostringstream os;

@@ -96,8 +96,8 @@ DareResult solve_dare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const 
   bool converged = false;
   for (int k = 0; k < 200; ++k) {
     const Eigen::PartialPivLU<Eigen::MatrixXd> W(I + Gk * Hk);
-    const Eigen::MatrixXd WiA = W.solve(Ak);             // W⁻¹ A_k
-    const Eigen::MatrixXd WiG = W.solve(Gk);             // W⁻¹ G_k
+    const Eigen::MatrixXd WiA = W.solve(Ak);  // W⁻¹ A_k
+    const Eigen::MatrixXd WiG = W.solve(Gk);  // W⁻¹ G_k
     const Eigen::MatrixXd Hn = Hk + Ak.transpose() * Hk * WiA;
     const Eigen::MatrixXd Gn = Gk + Ak * WiG * Ak.transpose();
     const Eigen::MatrixXd An = Ak * WiA;
@@ -117,7 +117,8 @@ DareResult solve_dare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const 
   if (!converged || !Hk.allFinite()) {
     throw InfeasibleError(
         "solve_dare: the Riccati equation has no stabilizing solution (doubling did not "
-        "converge after " + std::to_string(res.doubling_steps) +
+        "converge after " +
+        std::to_string(res.doubling_steps) +
         " steps): the model is not stabilizable or Q does not detect an unstable mode");
   }
   res.X = Hk;

@@ -12,9 +12,8 @@
 namespace jointnet::designer {
 namespace {
 
-constexpr const char* kComponentKeys[5] = {"q_link_position", "q_link_velocity",
-                                           "q_motor_position", "q_motor_velocity",
-                                           "q_integrator"};
+constexpr const char* kComponentKeys[5] = {"q_link_position", "q_link_velocity", "q_motor_position",
+                                           "q_motor_velocity", "q_integrator"};
 
 std::string fmt(double v) {
   std::ostringstream os;
@@ -42,8 +41,9 @@ Eigen::VectorXd read_per_joint(const YAML::Node& node, int n, const std::string&
     out.setConstant(read_number(node, where));
     return out;
   }
-  if (!node.IsSequence()) throw ConfigError(where + ": expected a list of " + std::to_string(n) +
-                                            " numbers or one number");
+  if (!node.IsSequence())
+    throw ConfigError(where + ": expected a list of " + std::to_string(n) +
+                      " numbers or one number");
   if (static_cast<int>(node.size()) != n) {
     throw ConfigError(where + ": expected " + std::to_string(n) + " values (one per joint), got " +
                       std::to_string(node.size()));
@@ -122,8 +122,7 @@ void validate_weights(const DesignWeights& w, int n, const std::string& source) 
                       fmt(w.beta));
   }
   if (!(std::isfinite(w.delta) && w.delta > 0.0 && w.delta <= 1.0)) {
-    throw ConfigError(source + ": delta (LMI disc radius) must be in (0, 1], got " +
-                      fmt(w.delta));
+    throw ConfigError(source + ": delta (LMI disc radius) must be in (0, 1], got " + fmt(w.delta));
   }
 }
 
@@ -140,10 +139,15 @@ DesignWeights load_design_weights_impl(const std::filesystem::path& yaml_path, i
   const YAML::Node design = root["design"];
   if (!design) return w;
   if (!design.IsMap()) throw ConfigError(file + ": design: expected a map of weights");
-  static const std::set<std::string> known = {
-      "q_link_position", "q_link_velocity", "q_motor_position", "q_motor_velocity",
-      "q_integrator",    "r",               "beta",             "delta",
-      "integrator_on"};
+  static const std::set<std::string> known = {"q_link_position",
+                                              "q_link_velocity",
+                                              "q_motor_position",
+                                              "q_motor_velocity",
+                                              "q_integrator",
+                                              "r",
+                                              "beta",
+                                              "delta",
+                                              "integrator_on"};
   for (const auto& kv : design) {
     const std::string key = kv.first.as<std::string>();
     if (!known.count(key)) {
@@ -160,8 +164,8 @@ DesignWeights load_design_weights_impl(const std::filesystem::path& yaml_path, i
     const std::string where = file + ": design." + kComponentKeys[c];
     const Eigen::VectorXd v = read_per_joint(node, n, where);
     for (int i = 0; i < n; ++i) {
-      if (v(i) < 0.0) throw ConfigError(where + "[" + std::to_string(i) + "]: must be >= 0, got " +
-                                        fmt(v(i)));
+      if (v(i) < 0.0)
+        throw ConfigError(where + "[" + std::to_string(i) + "]: must be >= 0, got " + fmt(v(i)));
     }
     q.segment(c * n, n) = v;
   }
@@ -170,8 +174,8 @@ DesignWeights load_design_weights_impl(const std::filesystem::path& yaml_path, i
     const std::string where = file + ": design.r";
     const Eigen::VectorXd r = read_per_joint(node, n, where);
     for (int i = 0; i < n; ++i) {
-      if (!(r(i) > 0.0)) throw ConfigError(where + "[" + std::to_string(i) + "]: must be > 0, got " +
-                                           fmt(r(i)));
+      if (!(r(i) > 0.0))
+        throw ConfigError(where + "[" + std::to_string(i) + "]: must be > 0, got " + fmt(r(i)));
     }
     w.R = r.asDiagonal();
   }
@@ -186,8 +190,10 @@ DesignWeights load_design_weights_impl(const std::filesystem::path& yaml_path, i
     } else if (v == "link_position") {
       w.integrator = IntegratorOn::kLinkPosition;
     } else {
-      throw ConfigError(file + ": design.integrator_on: expected motor_position or link_position, "
-                        "got '" + v + "'");
+      throw ConfigError(file +
+                        ": design.integrator_on: expected motor_position or link_position, "
+                        "got '" +
+                        v + "'");
     }
   }
   validate_weights(w, n, file + ": design");

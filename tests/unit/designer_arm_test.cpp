@@ -16,8 +16,8 @@ namespace jd = jointnet::designer;
 
 namespace {
 
-const std::filesystem::path kArm = std::filesystem::path(JOINTNET_SOURCE_DIR) / "models" /
-                                   "compact_arm.yaml";
+const std::filesystem::path kArm =
+    std::filesystem::path(JOINTNET_SOURCE_DIR) / "models" / "compact_arm.yaml";
 
 struct ArmFixture {
   jd::AugmentedModel model;
@@ -92,10 +92,10 @@ TEST(DesignerArm, StableWithinDeltaAndCostsAtLeastTheLqr) {
   EXPECT_GE(d.lmi->objective, d.analysis.h2_cost * (1.0 - 1e-6));
   std::cout << "LMI objective " << d.lmi->objective << ", H2 " << d.analysis.h2_cost << ", LQR H2 "
             << d.analysis.lqr_h2_cost << ", ratio " << d.analysis.cost_ratio << ", rho "
-            << d.analysis.spectral_radius << ", iterations " << d.lmi->info.iterations
-            << ", solve " << d.lmi->info.solve_ms << " ms, LMI14 " << d.lmi->info.lmi14_min_eig_rel
-            << " (scaled " << d.lmi->info.scaled_lmi14_min_eig_rel << "), LMI19 "
-            << d.lmi->info.lmi19_min_eig_rel << "\n";
+            << d.analysis.spectral_radius << ", iterations " << d.lmi->info.iterations << ", solve "
+            << d.lmi->info.solve_ms << " ms, LMI14 " << d.lmi->info.lmi14_min_eig_rel << " (scaled "
+            << d.lmi->info.scaled_lmi14_min_eig_rel << "), LMI19 " << d.lmi->info.lmi19_min_eig_rel
+            << "\n";
 }
 
 TEST(DesignerArm, IntegratorGainFollowsSqrtQzOverR) {
@@ -114,7 +114,8 @@ TEST(DesignerArm, CentralizedLmiEqualsDare) {
   const auto& m = arm().model;
   const auto c = jd::design_gains(m, jd::Structure::kCentralizedLmi);
   ASSERT_TRUE(c.lmi.has_value());
-  EXPECT_EQ(c.lmi->info.decision_variables, jd::lmi_decision_variables(4, jd::LmiStructure::kCentralized));
+  EXPECT_EQ(c.lmi->info.decision_variables,
+            jd::lmi_decision_variables(4, jd::LmiStructure::kCentralized));
   EXPECT_EQ(c.lmi->info.decision_variables, 300);
   // The paper: without structure the LMI solution is the discrete LQR. With δ < 1 the disc
   // constraint makes it the LQR of (A/δ, B/δ) (lqr_delta); the plain DARE differs by ~1e-3.
@@ -127,8 +128,8 @@ TEST(DesignerArm, CentralizedLmiEqualsDare) {
   // Tight without structure: the LMI objective is the H2 cost of its gain on the δ-scaled loop,
   // P = ((A − BK)/δ) P ((A − BK)/δ)ᵀ + βI.
   const int N = m.num_states();
-  const Eigen::MatrixXd Pd = jd::solve_discrete_lyapunov(
-      (m.A - m.B * c.K) / m.delta, m.beta * Eigen::MatrixXd::Identity(N, N));
+  const Eigen::MatrixXd Pd = jd::solve_discrete_lyapunov((m.A - m.B * c.K) / m.delta,
+                                                         m.beta * Eigen::MatrixXd::Identity(N, N));
   const double J_delta = (m.Q * Pd).trace() + (m.R * c.K * Pd * c.K.transpose()).trace();
   EXPECT_NEAR(c.lmi->objective, J_delta, 1e-5 * J_delta);
   EXPECT_NEAR(c.analysis.cost_ratio, 1.0, 1e-3);

@@ -33,7 +33,8 @@ nlohmann::json read_json(const fs::path& p) {
 Eigen::MatrixXd matrix(const nlohmann::json& j) {
   Eigen::MatrixXd m(j.size(), j.at(0).size());
   for (std::size_t r = 0; r < j.size(); ++r) {
-    for (std::size_t c = 0; c < j[r].size(); ++c) m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = j[r][c].get<double>();
+    for (std::size_t c = 0; c < j[r].size(); ++c)
+      m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = j[r][c].get<double>();
   }
   return m;
 }

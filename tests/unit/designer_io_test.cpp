@@ -103,7 +103,8 @@ TEST_F(DesignerIo, BadWeightsAreRejectedWithFileAndField) {
       {"design:\n  delta: 1.5\n", "delta", "(0, 1]"},
       {"design:\n  delta: 0\n", "delta", "(0, 1]"},
       {"design:\n  delta: .nan\n", "design.delta", "finite"},
-      {"design:\n  integrator_on: elbow\n", "design.integrator_on", "motor_position or link_position"},
+      {"design:\n  integrator_on: elbow\n", "design.integrator_on",
+       "motor_position or link_position"},
       {"design:\n  gamma: 3\n", "design.gamma", "unknown key"},
       {"design: 3\n", "design", "expected a map"},
   };
@@ -114,8 +115,9 @@ TEST_F(DesignerIo, BadWeightsAreRejectedWithFileAndField) {
     EXPECT_NE(msg.find(c.field), std::string::npos) << c.yaml << " -> " << msg;
     EXPECT_NE(msg.find(c.what), std::string::npos) << c.yaml << " -> " << msg;
   }
-  EXPECT_NE(error_of([&] { jd::load_design_weights(dir_ / "missing.yaml", 2); }).find("missing.yaml"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { jd::load_design_weights(dir_ / "missing.yaml", 2); }).find("missing.yaml"),
+      std::string::npos);
 }
 
 TEST_F(DesignerIo, GainsRoundTrip) {
@@ -154,14 +156,19 @@ TEST_F(DesignerIo, BadGainsFilesAreRejected) {
   const Case cases[] = {
       {"format: other\njoints:\n" + j1, "format"},
       {good_head + "joints: []\n", "non-empty list"},
-      {good_head + "joints:\n  - {joint: 2, Kp: 1, Kd: 2, Kpm: 3, Kdm: 4, Kz: 5}\n", "joints[0].joint"},
-      {good_head + "joints:\n  - {joint: 1, Kp: 1, Kd: 2, Kpm: 3, Kdm: 4}\n", "joints[0].Kz: missing"},
+      {good_head + "joints:\n  - {joint: 2, Kp: 1, Kd: 2, Kpm: 3, Kdm: 4, Kz: 5}\n",
+       "joints[0].joint"},
+      {good_head + "joints:\n  - {joint: 1, Kp: 1, Kd: 2, Kpm: 3, Kdm: 4}\n",
+       "joints[0].Kz: missing"},
       {good_head + "joints:\n  - {joint: 1, Kp: .nan, Kd: 2, Kpm: 3, Kdm: 4, Kz: 5}\n", "finite"},
-      {good_head + "joints:\n  - {joint: 1, Kp: x, Kd: 2, Kpm: 3, Kdm: 4, Kz: 5}\n", "expected a number"},
-      {good_head + "joints:\n  - {joint: 1, Kp: 1, Kd: 2, Kpm: 3, Kdm: 4, Kz: 5, Ki: 1}\n", "Ki: unknown key"},
+      {good_head + "joints:\n  - {joint: 1, Kp: x, Kd: 2, Kpm: 3, Kdm: 4, Kz: 5}\n",
+       "expected a number"},
+      {good_head + "joints:\n  - {joint: 1, Kp: 1, Kd: 2, Kpm: 3, Kdm: 4, Kz: 5, Ki: 1}\n",
+       "Ki: unknown key"},
       {good_head + "period_s: -1\njoints:\n" + j1, "period_s"},
       {good_head + "extra: 1\njoints:\n" + j1, "extra: unknown key"},
-      {"format: jointnet-gains-1\nstructure: centralized-lmi\njoints:\n" + j1, "only decentralized"},
+      {"format: jointnet-gains-1\nstructure: centralized-lmi\njoints:\n" + j1,
+       "only decentralized"},
       {good_head + "joints: [1, 2\n", "not valid YAML"},
   };
   for (const auto& c : cases) {
@@ -172,7 +179,8 @@ TEST_F(DesignerIo, BadGainsFilesAreRejected) {
   }
   const auto p = write("one.yaml", good_head + "joints:\n" + j1);
   EXPECT_EQ(jd::load_gains_yaml(p).joints.size(), 1u);
-  EXPECT_NE(error_of([&] { jd::load_gains_yaml(p, 4); }).find("expected 4 joints"), std::string::npos);
+  EXPECT_NE(error_of([&] { jd::load_gains_yaml(p, 4); }).find("expected 4 joints"),
+            std::string::npos);
   EXPECT_NE(error_of([&] { jd::load_gains_yaml(dir_ / "nope.yaml"); }).find("not found"),
             std::string::npos);
 }

@@ -222,14 +222,17 @@ TEST(DesignerLmi, RejectsBadWeights) {
 TEST(DesignerLmi, RejectsWrongDimensionsAndNonFinite) {
   const Discrete d = sea_chain(2, 0.001);
   const auto w = jd::default_weights(2);
-  EXPECT_NE(config_error_of([&] { jd::augment(Eigen::MatrixXd::Identity(7, 7), d.H, w, 0.001); })
-                .find("F must be square 4n x 4n"),
+  EXPECT_NE(config_error_of([&] {
+              jd::augment(Eigen::MatrixXd::Identity(7, 7), d.H, w, 0.001);
+            }).find("F must be square 4n x 4n"),
             std::string::npos);
-  EXPECT_NE(config_error_of([&] { jd::augment(d.F, Eigen::MatrixXd::Zero(8, 3), w, 0.001); })
-                .find("H must be 8x2"),
+  EXPECT_NE(config_error_of([&] {
+              jd::augment(d.F, Eigen::MatrixXd::Zero(8, 3), w, 0.001);
+            }).find("H must be 8x2"),
             std::string::npos);
-  EXPECT_NE(config_error_of([&] { jd::augment(d.F, d.H, jd::default_weights(3), 0.001); })
-                .find("Q must be 10x10"),
+  EXPECT_NE(config_error_of([&] {
+              jd::augment(d.F, d.H, jd::default_weights(3), 0.001);
+            }).find("Q must be 10x10"),
             std::string::npos);
   EXPECT_NE(config_error_of([&] { jd::augment(d.F, d.H, w, 0.0); }).find("period_s"),
             std::string::npos);

@@ -40,8 +40,7 @@ Eigen::MatrixXd riccati_by_iteration(const Eigen::MatrixXd& A, const Eigen::Matr
   Eigen::MatrixXd X = Q;
   for (int k = 0; k < 20000; ++k) {
     const Eigen::MatrixXd S = R + B.transpose() * X * B;
-    X = A.transpose() * X * A -
-        A.transpose() * X * B * S.inverse() * B.transpose() * X * A + Q;
+    X = A.transpose() * X * A - A.transpose() * X * B * S.inverse() * B.transpose() * X * A + Q;
   }
   return X;
 }
@@ -52,13 +51,13 @@ TEST(DesignerMath, PerJointPermutation) {
   const auto perm = jd::per_joint_permutation(3);
   ASSERT_EQ(perm.size(), 15u);
   // x_pj = [q1 qd1 th1 thd1 z1, q2 ...]; original = [q1 q2 q3, qd1 qd2 qd3, ...].
-  EXPECT_EQ(perm[0], 0);   // q1
-  EXPECT_EQ(perm[1], 3);   // qd1
-  EXPECT_EQ(perm[2], 6);   // th1
-  EXPECT_EQ(perm[3], 9);   // thd1
-  EXPECT_EQ(perm[4], 12);  // z1
-  EXPECT_EQ(perm[5], 1);   // q2
-  EXPECT_EQ(perm[14], 14); // z3
+  EXPECT_EQ(perm[0], 0);    // q1
+  EXPECT_EQ(perm[1], 3);    // qd1
+  EXPECT_EQ(perm[2], 6);    // th1
+  EXPECT_EQ(perm[3], 9);    // thd1
+  EXPECT_EQ(perm[4], 12);   // z1
+  EXPECT_EQ(perm[5], 1);    // q2
+  EXPECT_EQ(perm[14], 14);  // z3
 }
 
 TEST(DesignerMath, AugmentBuildsEquationSix) {
@@ -76,8 +75,10 @@ TEST(DesignerMath, AugmentBuildsEquationSix) {
       for (int c = 0; c < 10; ++c) {
         const int ro = perm[static_cast<std::size_t>(r)], co = perm[static_cast<std::size_t>(c)];
         double expected = 0.0;
-        if (ro < 4 * n && co < 4 * n) expected = F(ro, co);
-        else if (ro >= 4 * n && co >= 4 * n) expected = ro == co ? 1.0 : 0.0;
+        if (ro < 4 * n && co < 4 * n)
+          expected = F(ro, co);
+        else if (ro >= 4 * n && co >= 4 * n)
+          expected = ro == co ? 1.0 : 0.0;
         else if (ro >= 4 * n && co < 4 * n) {
           const int joint = ro - 4 * n;
           const int picked = (on == jd::IntegratorOn::kMotorPosition ? 2 * n : 0) + joint;
@@ -101,8 +102,8 @@ TEST(DesignerMath, AugmentBuildsEquationSix) {
 
 TEST(DesignerMath, DefaultWeightsArePapers) {
   const auto w = jd::default_weights(4);
-  const double q[20] = {10, 10, 10, 1, 0.1, 0.1, 0.1, 0.1, 10, 10, 10, 10,
-                        0.1, 0.1, 0.1, 0.1, 0.5, 0.5, 0.5, 0.5};
+  const double q[20] = {10, 10, 10,  1,   0.1, 0.1, 0.1, 0.1, 10,  10,
+                        10, 10, 0.1, 0.1, 0.1, 0.1, 0.5, 0.5, 0.5, 0.5};
   for (int i = 0; i < 20; ++i) EXPECT_DOUBLE_EQ(w.Q(i, i), q[i]);
   EXPECT_DOUBLE_EQ(w.R(0, 0), 2);
   EXPECT_DOUBLE_EQ(w.R(1, 1), 4);
@@ -152,21 +153,23 @@ TEST(DesignerMath, DareRejectsUnstabilizable) {
   Eigen::MatrixXd B = Eigen::MatrixXd::Zero(3, 1);
   B(0, 0) = 1.0;
   B(1, 0) = 1.0;
-  EXPECT_THROW(jd::solve_dare(A, B, Eigen::MatrixXd::Identity(3, 3), Eigen::MatrixXd::Identity(1, 1)),
-               jd::InfeasibleError);
+  EXPECT_THROW(
+      jd::solve_dare(A, B, Eigen::MatrixXd::Identity(3, 3), Eigen::MatrixXd::Identity(1, 1)),
+      jd::InfeasibleError);
 }
 
 TEST(DesignerMath, H2CostEqualsSteadyStateCovarianceRecursion) {
   // One joint, A − BK made stable by hand.
   const int n = 1;
-  jd::AugmentedModel m = jd::augment(random_stable(4, 0.9, 3), random_matrix(4, 1, 4),
-                                     jd::default_weights(n), 0.01);
+  jd::AugmentedModel m =
+      jd::augment(random_stable(4, 0.9, 3), random_matrix(4, 1, 4), jd::default_weights(n), 0.01);
   const Eigen::MatrixXd K = Eigen::MatrixXd::Zero(1, 5);  // open loop: z is marginal -> unstable
   EXPECT_THROW(jd::h2_cost(m, K), jd::InfeasibleError);
   const auto lqr = jd::solve_dare(m.A, m.B, m.Q, m.R);
   const Eigen::MatrixXd Acl = m.A - m.B * lqr.K;
   Eigen::MatrixXd P = Eigen::MatrixXd::Zero(5, 5);
-  for (int k = 0; k < 200000; ++k) P = Acl * P * Acl.transpose() + m.beta * Eigen::MatrixXd::Identity(5, 5);
+  for (int k = 0; k < 200000; ++k)
+    P = Acl * P * Acl.transpose() + m.beta * Eigen::MatrixXd::Identity(5, 5);
   const double J = (m.Q * P).trace() + (m.R * lqr.K * P * lqr.K.transpose()).trace();
   EXPECT_NEAR(jd::h2_cost(m, lqr.K), J, 1e-8 * J);
 }
@@ -177,8 +180,8 @@ TEST(DesignerMath, ModesRecoverFrequencyAndDamping) {
   const double wn = 2 * std::numbers::pi * f;
   const std::complex<double> s(-zeta * wn, wn * std::sqrt(1 - zeta * zeta));
   const std::complex<double> z = std::exp(s * T);
-  jd::AugmentedModel m = jd::augment(Eigen::MatrixXd::Identity(4, 4) * 0.5, Eigen::MatrixXd::Ones(4, 1),
-                                     jd::default_weights(1), T);
+  jd::AugmentedModel m = jd::augment(Eigen::MatrixXd::Identity(4, 4) * 0.5,
+                                     Eigen::MatrixXd::Ones(4, 1), jd::default_weights(1), T);
   m.A = Eigen::MatrixXd::Identity(5, 5) * 0.5;
   m.A(0, 0) = z.real();
   m.A(0, 1) = -z.imag();

@@ -14,14 +14,14 @@ inline constexpr int kStatesPerJoint = 5;
 /// to per-joint order x = [x_1; …; x_n], x_i = [q_i, q̇_i, θ_i, θ̇_i, z_i], with the weights
 /// permuted the same way. All designs and analyses work on this value.
 struct AugmentedModel {
-  int num_joints = 0;     ///< n
-  double period_s = 0.0;  ///< T (s)
-  Eigen::MatrixXd A;      ///< 5n×5n
+  int num_joints = 0;         ///< n
+  double period_s = 0.0;      ///< T (s)
+  Eigen::MatrixXd A;          ///< 5n×5n
   Eigen::MatrixXd A_minus_I;  ///< A − I (5n×5n), formed without cancellation: [F − I, 0; −E, 0]
-  Eigen::MatrixXd B;      ///< 5n×n   (input: voltages, V)
-  Eigen::MatrixXd Br;     ///< 5n×n   (input: references r, rad)
-  Eigen::MatrixXd Q;      ///< 5n×5n
-  Eigen::MatrixXd R;      ///< n×n
+  Eigen::MatrixXd B;          ///< 5n×n   (input: voltages, V)
+  Eigen::MatrixXd Br;         ///< 5n×n   (input: references r, rad)
+  Eigen::MatrixXd Q;          ///< 5n×5n
+  Eigen::MatrixXd R;          ///< n×n
   double beta = 0.01;
   double delta = 0.99999;
   IntegratorOn integrator = IntegratorOn::kMotorPosition;

@@ -26,8 +26,8 @@ struct GainSet {
   std::string robot;               ///< robot name (informative)
   std::string structure = "decentralized";
   std::string integrator_on = "motor_position";  ///< motor_position | link_position
-  double period_s = 0.001;         ///< T the gains were designed for
-  double h2_cost = 0.0;            ///< informative
+  double period_s = 0.001;                       ///< T the gains were designed for
+  double h2_cost = 0.0;                          ///< informative
 };
 
 /// Builds a GainSet from a block-diagonal n×5n K. Throws ConfigError if K has a nonzero entry

@@ -35,7 +35,7 @@ struct LmiOptions {
   double tolerance = 1e-8;       ///< CSDP axtol, atytol, objtol
   /// Relative tolerance of the verification: λ_min(LMI)/‖LMI‖ ≥ −verify_tol for both LMIs.
   double verify_tol = 1e-7;
-  double timeout_s = 120.0;      ///< the solver child is killed after this wall time
+  double timeout_s = 120.0;  ///< the solver child is killed after this wall time
   /// On CSDP code 3 ("solved with reduced accuracy"), solve once more with the states scaled by
   /// the first answer's covariance bound and the objective by its value.
   bool rescale_retry = true;
@@ -46,20 +46,20 @@ struct LmiOptions {
 
 /// What the SDP solver did and how the answer was verified.
 struct LmiSolveInfo {
-  int decision_variables = 0;  ///< 90 for the decentralized 4-joint arm
-  int solver_code = -1;        ///< CSDP's easy_sdp return code (0 = success)
-  std::string solver_status;   ///< CSDP's own words for the code
-  int iterations = 0;          ///< CSDP interior-point iterations (all attempts)
-  int attempts = 1;            ///< 2 when the rescaled retry ran
-  double solve_ms = 0.0;       ///< wall time of the CSDP solve (child process incl. fork)
-  double csdp_ms = 0.0;        ///< the part spent inside the child (data + easy_sdp)
+  int decision_variables = 0;     ///< 90 for the decentralized 4-joint arm
+  int solver_code = -1;           ///< CSDP's easy_sdp return code (0 = success)
+  std::string solver_status;      ///< CSDP's own words for the code
+  int iterations = 0;             ///< CSDP interior-point iterations (all attempts)
+  int attempts = 1;               ///< 2 when the rescaled retry ran
+  double solve_ms = 0.0;          ///< wall time of the CSDP solve (child process incl. fork)
+  double csdp_ms = 0.0;           ///< the part spent inside the child (data + easy_sdp)
   double primal_objective = 0.0;  ///< CSDP's (scaled) objectives
   double dual_objective = 0.0;
   double lmi14_min_eig_rel = 0.0;  ///< λ_min/‖·‖ of LMI (14) at the solution, original variables
-  double lmi19_min_eig_rel = 0.0;  ///< λ_min/‖·‖ of LMI (19)
+  double lmi19_min_eig_rel = 0.0;         ///< λ_min/‖·‖ of LMI (19)
   double scaled_lmi14_min_eig_rel = 0.0;  ///< the same for the solver's (scaled) form of (14)
-  double spectral_radius = 0.0;    ///< of A − B K
-  std::string solver_output;       ///< CSDP's captured stdout
+  double spectral_radius = 0.0;           ///< of A − B K
+  std::string solver_output;              ///< CSDP's captured stdout
 };
 
 /// Result of the LMI-LQR design (eqs. 14, 19, 20, 21).

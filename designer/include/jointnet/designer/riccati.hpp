@@ -13,8 +13,8 @@ Eigen::MatrixXd solve_discrete_lyapunov(const Eigen::MatrixXd& A, const Eigen::M
 /// Result of the discrete algebraic Riccati equation
 ///   X = AᵀXA − AᵀXB (R + BᵀXB)⁻¹ BᵀXA + Q,   K = (R + BᵀXB)⁻¹ BᵀXA,   u = −K x.
 struct DareResult {
-  Eigen::MatrixXd X;  ///< N×N stabilizing solution
-  Eigen::MatrixXd K;  ///< m×N optimal gain (u = −K x)
+  Eigen::MatrixXd X;               ///< N×N stabilizing solution
+  Eigen::MatrixXd K;               ///< m×N optimal gain (u = −K x)
   double relative_residual = 0.0;  ///< ‖residual‖_F / max(1, ‖X‖_F)
   double spectral_radius = 0.0;    ///< of A − B K
   int doubling_steps = 0;          ///< structure-preserving doubling iterations

@@ -14,9 +14,9 @@ std::string to_string(IntegratorOn on);
 /// The LQR design weights of the paper (section IV-B), in ORIGINAL state order
 /// [q; q̇; θ; θ̇; z] (each block n long).
 struct DesignWeights {
-  Eigen::MatrixXd Q;   ///< 5n×5n state penalty, symmetric positive semidefinite
-  Eigen::MatrixXd R;   ///< n×n input penalty (1/V²), symmetric positive definite
-  double beta = 0.01;  ///< noise variance β of eq. (12), > 0
+  Eigen::MatrixXd Q;       ///< 5n×5n state penalty, symmetric positive semidefinite
+  Eigen::MatrixXd R;       ///< n×n input penalty (1/V²), symmetric positive definite
+  double beta = 0.01;      ///< noise variance β of eq. (12), > 0
   double delta = 0.99999;  ///< LMI disc radius δ of eq. (14), in (0, 1]
   IntegratorOn integrator = IntegratorOn::kMotorPosition;
 };
@@ -47,7 +47,8 @@ DesignWeights default_weights(int num_joints);
 DesignWeights load_design_weights(const std::filesystem::path& yaml_path, int num_joints);
 
 /// Checks the weights for n joints: Q 5n×5n symmetric PSD, R n×n symmetric PD, finite, β > 0,
-/// δ ∈ (0, 1]. Throws ConfigError saying which and by how much. `source` names where they came from.
+/// δ ∈ (0, 1]. Throws ConfigError saying which and by how much. `source` names where they came
+/// from.
 void validate_weights(const DesignWeights& weights, int num_joints,
                       const std::string& source = "design weights");
 
