@@ -24,3 +24,15 @@ target_compile_definitions(jointnet-plant PRIVATE
   JOINTNET_DEFAULT_ROBOT="${PROJECT_SOURCE_DIR}/models/compact_arm.yaml")
 install(TARGETS jointnet_runtime jointnet-plant ARCHIVE DESTINATION lib RUNTIME DESTINATION bin)
 install(DIRECTORY include/ DESTINATION include)
+
+# jointnet-designer: publishes the joints' gains (file or fresh design), then stays up.
+add_executable(jointnet-designer
+  src/designer_main.cpp
+  src/designer_node.cpp
+)
+target_include_directories(jointnet-designer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(jointnet-designer PRIVATE jointnet::designer jointnet::plant jointnet::dds
+                                                CLI11::CLI11 jointnet_warnings)
+target_compile_definitions(jointnet-designer PRIVATE
+  JOINTNET_DEFAULT_ROBOT="${PROJECT_SOURCE_DIR}/models/compact_arm.yaml")
+install(TARGETS jointnet-designer RUNTIME DESTINATION bin)

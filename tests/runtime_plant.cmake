@@ -11,7 +11,8 @@ jointnet_unit_test(NAME runtime_plant_integration_test
                    LIBS jointnet::runtime jointnet::designer jointnet::dds nlohmann_json::nlohmann_json
                    LABELS integration)
 target_include_directories(runtime_plant_integration_test PRIVATE ${_rp}/integration)
-add_dependencies(runtime_plant_integration_test jointnet-plant jointnet-agent)
+add_dependencies(runtime_plant_integration_test jointnet-plant jointnet-agent jointnet-designer)
 target_compile_definitions(runtime_plant_integration_test PRIVATE
   JOINTNET_PLANT_EXE="$<TARGET_FILE:jointnet-plant>"
-  JOINTNET_AGENT_EXE="$<TARGET_FILE:jointnet-agent>")
+  JOINTNET_AGENT_EXE="$<TARGET_FILE:jointnet-agent>"
+  JOINTNET_DESIGNER_EXE="$<TARGET_FILE:jointnet-designer>")

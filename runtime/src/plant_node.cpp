@@ -91,7 +91,9 @@ class PlantNode {
 
   int run(const dds::ShutdownSignal& shutdown) {
     int rc = wait_for_agents(shutdown);
+    run_start_ = Clock::now();
     if (rc == kExitOk) rc = o_.mode == PlantMode::kLockstep ? lockstep(shutdown) : realtime(shutdown);
+    wall_s_ = std::chrono::duration<double>(Clock::now() - run_start_).count();
     finish(rc);
     return rc;
   }
@@ -342,6 +344,9 @@ class PlantNode {
     j["joints"] = n_;
     j["ticks"] = ticks_done_;
     j["ticks_planned"] = ticks_;
+    j["wall_s"] = wall_s_;
+    j["realtime_factor"] =
+        wall_s_ > 0.0 ? static_cast<double>(ticks_done_) * stepper_.period_s() / wall_s_ : 0.0;
     j["stale_commands"] = stale_;
     j["foreign_commands"] = foreign_;
     if (o_.mode == PlantMode::kRealtime) {
@@ -409,6 +414,8 @@ class PlantNode {
   std::uint64_t overruns_ = 0;
   std::int64_t max_start_lateness_ns_ = 0;
   bool zero_hold_ = false;
+  Clock::time_point run_start_{};
+  double wall_s_ = 0.0;
 };
 
 }  // namespace

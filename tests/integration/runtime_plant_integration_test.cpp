@@ -22,6 +22,7 @@
 
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
+#include "jointnet/designer/gains_file.hpp"
 #include "jointnet/runtime/closed_loop.hpp"
 #include "jointnet/runtime/trace.hpp"
 #include "runtime_test_support.hpp"
@@ -367,6 +368,36 @@ TEST_F(RuntimePlant, RealtimeRunReportsLatencyAndStopsCleanlyOnSigterm) {
   EXPECT_GT(partial.rows, 0u);
   EXPECT_LT(partial.rows, 60000u);
   for (auto& a : agents) EXPECT_EQ(a->stop(), 0) << a->log();
+}
+
+TEST_F(RuntimePlant, DesignerNodeGainsFileReachesLateAgents) {
+  constexpr int kDomain = 185;
+  const auto robot = plant::RobotModel::load(kArm);
+  const int n = robot.num_joints();
+  designer::GainSet set = designer::gains_from_matrix(arm_design().design.K);
+  set.period_s = robot.sample_period_s();
+  const std::string file = ::testing::TempDir() + "/runtime_designer_gains.yaml";
+  designer::write_gains_yaml(file, set);
+
+  // The designer starts first; the agents join later and still get the gains (TRANSIENT_LOCAL).
+  Process designer_node({JOINTNET_DESIGNER_EXE, "--robot", kArm, "--gains", file, "--domain",
+                         std::to_string(kDomain), "--version", "3", "--exit-after-ack-ms", "60000"},
+                        "runtime_designer_node");
+  ASSERT_TRUE(designer_node.wait_log("published gains v3", 30s)) << designer_node.log();
+  std::vector<std::unique_ptr<Process>> agents;
+  for (int i = 1; i <= n; ++i) agents.push_back(start_agent(i, kDomain));
+  EXPECT_EQ(designer_node.wait(90s), 0) << designer_node.log();
+  EXPECT_NE(designer_node.log().find("(4/4)"), std::string::npos) << designer_node.log();
+  Harness h(kDomain);
+  EXPECT_TRUE(h.wait_all(n, [](const dds::StatusSample& s) { return s.active_version == 3; }, 20s));
+  for (auto& a : agents) EXPECT_EQ(a->stop(), 0) << a->log();
+
+  // A missing gains file: exit 1, the file named.
+  Process bad({JOINTNET_DESIGNER_EXE, "--robot", kArm, "--gains", "/nonexistent/gains.yaml",
+               "--domain", std::to_string(kDomain)},
+              "runtime_designer_bad");
+  EXPECT_EQ(bad.wait(30s), 1);
+  EXPECT_NE(bad.log().find("/nonexistent/gains.yaml"), std::string::npos) << bad.log();
 }
 
 }  // namespace
