@@ -59,8 +59,8 @@ TEST(DesignerArm, ReproducesTableIWithinThreePercent) {
       std::cout << "joint " << i + 1 << " gain " << c << ": ours " << ours << " paper " << paper
                 << " rel " << (ours - paper) / std::abs(paper) << "\n";
       EXPECT_EQ(std::signbit(ours), std::signbit(paper)) << "joint " << i + 1 << " gain " << c;
-      // Table I is printed to 2 decimals: allow 3% or half a unit of its last digit.
-      EXPECT_LE(std::abs(ours - paper), std::max(0.03 * std::abs(paper), 0.005))
+      // compact-arm-parameters.md: a correct implementation is within 1.5%; the test demands 3%.
+      EXPECT_LE(std::abs(ours - paper), 0.03 * std::abs(paper))
           << "joint " << i + 1 << " gain " << c << ": ours " << ours << ", paper " << paper;
     }
   }
