@@ -82,6 +82,8 @@ class PlantNode {
       throw plant::ConfigError("--duration " + std::to_string(o.duration_s) +
                                " is shorter than one sample period (" + std::to_string(T) + " s)");
     trace_.allocate(n_, T, static_cast<std::size_t>(ticks_), o.mode == PlantMode::kRealtime);
+    physics_ns_.assign(static_cast<std::size_t>(ticks_), 0);
+    publish_ns_.assign(static_cast<std::size_t>(ticks_), 0);
     log("started: robot %s (%d joints, T = %g s), mode %s, %llu ticks, domain %d, profile %s, "
         "QoS %s",
         model_.name().c_str(), n_, T, o.mode == PlantMode::kLockstep ? "lockstep" : "realtime",
@@ -166,6 +168,7 @@ class PlantNode {
 
   /// Measures state k, records row k's state and publishes the n state samples.
   void publish_states(std::uint64_t k) {
+    const std::int64_t t0 = dds::monotonic_ns();
     const Eigen::VectorXd& m = stepper_.measure();
     const auto row = static_cast<Eigen::Index>(k);
     trace_.tick[k] = k;
@@ -187,6 +190,7 @@ class PlantNode {
                                  static_cast<unsigned long long>(k));
       if (trace_.has_latency()) trace_.state_publish_ns(row, i) = s.publish_ns;
     }
+    publish_ns_[k] = dds::monotonic_ns() - t0;
   }
 
   void record_command(const dds::Received<dds::CommandSample>& c, int i) {
@@ -213,7 +217,9 @@ class PlantNode {
 
   bool advance(double duration_s, std::uint64_t k) {
     if (!(duration_s > 0.0)) return true;
+    const std::int64_t t0 = dds::monotonic_ns();
     const plant::SimStatus st = stepper_.advance(u_, duration_s);
+    if (k < physics_ns_.size()) physics_ns_[k] += dds::monotonic_ns() - t0;
     if (st.ok()) return true;
     log("error: CVODE failed in tick %llu (t = %.6f s): %s (%d)", static_cast<unsigned long long>(k),
         stepper_.time(), st.name, st.flag);
@@ -376,6 +382,13 @@ class PlantNode {
       j["agent_compute_us"] = percentiles_us(compute);
       j["agent_to_plant_us"] = percentiles_us(back);
     }
+    std::vector<double> physics, publish;
+    for (std::size_t k = 0; k < ticks_done_; ++k) {
+      physics.push_back(static_cast<double>(physics_ns_[k]) * 1e-3);
+      publish.push_back(static_cast<double>(publish_ns_[k]) * 1e-3);
+    }
+    j["physics_per_tick_us"] = percentiles_us(physics);
+    j["measure_publish_per_tick_us"] = percentiles_us(publish);
     const auto s = stepper_.simulator().stats();
     j["cvode"] = {{"steps", s.steps}, {"rhs_evals", s.rhs_evals}, {"reinits", s.reinits}};
     if (!o_.trace.empty()) {
@@ -414,6 +427,8 @@ class PlantNode {
   std::uint64_t overruns_ = 0;
   std::int64_t max_start_lateness_ns_ = 0;
   bool zero_hold_ = false;
+  std::vector<std::int64_t> physics_ns_;  // per tick: time in CVODE (ns)
+  std::vector<std::int64_t> publish_ns_;  // per tick: measure + publish the n states (ns)
   Clock::time_point run_start_{};
   double wall_s_ = 0.0;
 };
