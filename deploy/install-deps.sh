@@ -11,6 +11,7 @@ packages=(
   libeigen3-dev            # Eigen 3.4 (linear algebra, matrix exponential)
   libsundials-dev          # SUNDIALS 6.4 (CVODE)
   libsdp-dev               # CSDP, the SDP solver used by the designer
+  libopenblas0-serial      # optimized BLAS/LAPACK for CSDP (becomes libblas.so.3; ~3x faster designs)
   liburdfdom-dev           # URDF parsing
   libtinyxml-dev           # URDF pre-validation (urdfdom's own XML parser)
   liborocos-kdl-dev        # Orocos KDL (rigid-body kinematics and dynamics)
