@@ -30,8 +30,8 @@ Trace run_closed_loop_in_process(const plant::RobotModel& model,
   for (int i = 0; i < n; ++i) {
     const auto id = static_cast<std::uint16_t>(i + 1);
     const agents::Gains& g = gains[static_cast<std::size_t>(i)];
-    const agents::GainsInput in{g.joint_id, g.version, g.k, g.feedforward, g.voltage_limit_v,
-                                g.integrate_link_position};
+    const agents::GainsInput in{g.joint_id,    g.version,         g.k,
+                                g.feedforward, g.voltage_limit_v, g.integrate_link_position};
     const agents::GainsCheck check = agents::check_gains(in, id);
     if (!check.ok)
       throw plant::ConfigError("closed loop: joint " + std::to_string(id) + ": " + check.reason);
@@ -74,8 +74,8 @@ Trace run_closed_loop_in_process(const plant::RobotModel& model,
     trace.rows = k + 1;
     const plant::SimStatus st = plant.advance(u, T);
     if (!st.ok())
-      throw plant::SolverError("closed loop: CVODE failed in tick " + std::to_string(k) + " (t = " +
-                                   std::to_string(plant.time()) + " s): " + st.name,
+      throw plant::SolverError("closed loop: CVODE failed in tick " + std::to_string(k) +
+                                   " (t = " + std::to_string(plant.time()) + " s): " + st.name,
                                st.flag);
   }
   return trace;

@@ -7,12 +7,15 @@
 #include "designer_node.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"jointnet-designer: publishes the joints' gains (a gains file or a fresh "
-               "decentralized LMI-LQR design) and stays up"};
+  CLI::App app{
+      "jointnet-designer: publishes the joints' gains (a gains file or a fresh "
+      "decentralized LMI-LQR design) and stays up"};
   jointnet::runtime::DesignerNodeOptions o;
   o.robot = JOINTNET_DEFAULT_ROBOT;
-  app.add_option("--robot", o.robot, "robot description (YAML naming its URDF)")->capture_default_str();
-  app.add_option("--gains", o.gains_file, "gains file (jointnet-gains-1 YAML); default: design now");
+  app.add_option("--robot", o.robot, "robot description (YAML naming its URDF)")
+      ->capture_default_str();
+  app.add_option("--gains", o.gains_file,
+                 "gains file (jointnet-gains-1 YAML); default: design now");
   app.add_option("--write-gains", o.write_gains, "save the designed gains to this file");
   app.add_option("--feedforward", o.feedforward, "feedforward factor f (u_ff = f Kpm r)")
       ->capture_default_str();

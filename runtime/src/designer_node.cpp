@@ -62,11 +62,11 @@ int run_designer_node(const DesignerNodeOptions& o, dds::Notifier& wake,
   const int n = robot.num_joints();
   const designer::GainSet set = gains_for(o, robot);
   if (static_cast<int>(set.joints.size()) != n)
-    throw plant::ConfigError("gains for " + std::to_string(set.joints.size()) +
-                             " joints, robot " + o.robot + " has " + std::to_string(n));
+    throw plant::ConfigError("gains for " + std::to_string(set.joints.size()) + " joints, robot " +
+                             o.robot + " has " + std::to_string(n));
 
-  dds::Participant participant({"jointnet-designer", dds::resolve_domain(o.domain), o.qos_file,
-                                o.profile});
+  dds::Participant participant(
+      {"jointnet-designer", dds::resolve_domain(o.domain), o.qos_file, o.profile});
   dds::Writer<dds::GainsTopic> writer(participant);
   dds::Reader<dds::StatusTopic> status(participant, &wake);
   for (int i = 0; i < n; ++i) {
@@ -92,7 +92,8 @@ int run_designer_node(const DesignerNodeOptions& o, dds::Notifier& wake,
   std::vector<bool> acked(static_cast<std::size_t>(n), false);
   int acks = 0;
   const bool until_ack = o.exit_after_ack_ms > 0;
-  const auto deadline = Clock::now() + std::chrono::milliseconds(until_ack ? o.exit_after_ack_ms : 0);
+  const auto deadline =
+      Clock::now() + std::chrono::milliseconds(until_ack ? o.exit_after_ack_ms : 0);
   dds::Received<dds::StatusSample> st;
   while (!shutdown.requested()) {
     const std::uint64_t seen = wake.generation();
@@ -103,8 +104,9 @@ int run_designer_node(const DesignerNodeOptions& o, dds::Notifier& wake,
       if (active && !acked[static_cast<std::size_t>(i)]) {
         acked[static_cast<std::size_t>(i)] = true;
         ++acks;
-        say(o.quiet, "joint " + std::to_string(i + 1) + " runs gains v" + std::to_string(o.version) +
-                         " (" + std::to_string(acks) + "/" + std::to_string(n) + ")");
+        say(o.quiet, "joint " + std::to_string(i + 1) + " runs gains v" +
+                         std::to_string(o.version) + " (" + std::to_string(acks) + "/" +
+                         std::to_string(n) + ")");
       }
       if (st.value.health == dds::AgentHealth::kFault && !st.value.message.empty())
         say(false, "joint " + std::to_string(i + 1) + " reports a fault: " + st.value.message);

@@ -23,7 +23,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   app.add_option("--qos-file", o.qos_file,
                  "QoS profile XML (default $JOINTNET_QOS_FILE, else deploy/qos/jointnet_qos.xml)");
-  app.add_option("--profile", o.profile, "participant profile (jointnet_default, udp_only, shm_only)")
+  app.add_option("--profile", o.profile,
+                 "participant profile (jointnet_default, udp_only, shm_only)")
       ->capture_default_str();
   app.add_flag("--ideal-sensors", o.ideal_sensors, "measured state = true state");
   app.add_option("--trace", o.trace, "per-tick CSV trace output");

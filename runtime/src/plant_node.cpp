@@ -27,7 +27,8 @@ namespace {
 using Clock = std::chrono::steady_clock;  // CLOCK_MONOTONIC, as dds::monotonic_ns()
 
 Clock::time_point at_ns(std::int64_t ns) {
-  return Clock::time_point(std::chrono::duration_cast<Clock::duration>(std::chrono::nanoseconds(ns)));
+  return Clock::time_point(
+      std::chrono::duration_cast<Clock::duration>(std::chrono::nanoseconds(ns)));
 }
 
 void sleep_until_ns(std::int64_t ns) noexcept {
@@ -68,6 +69,7 @@ class PlantNode {
                   static_cast<std::size_t>(64 * model_.num_joints())),
         status_(participant_, &wake, std::nullopt, dds::StatusTopic::kReaderProfile, 64),
         stepper_(model_, PlantOptions{o.ideal_sensors, {}, {}}),
+        sample_(stepper_),
         u_(Eigen::VectorXd::Zero(model_.num_joints())),
         got_(static_cast<std::size_t>(model_.num_joints()), false),
         gains_version_(static_cast<std::size_t>(model_.num_joints()), 0),
@@ -94,7 +96,8 @@ class PlantNode {
   int run(const dds::ShutdownSignal& shutdown) {
     int rc = wait_for_agents(shutdown);
     run_start_ = Clock::now();
-    if (rc == kExitOk) rc = o_.mode == PlantMode::kLockstep ? lockstep(shutdown) : realtime(shutdown);
+    if (rc == kExitOk)
+      rc = o_.mode == PlantMode::kLockstep ? lockstep(shutdown) : realtime(shutdown);
     wall_s_ = std::chrono::duration<double>(Clock::now() - run_start_).count();
     finish(rc);
     return rc;
@@ -122,7 +125,8 @@ class PlantNode {
   std::string joint_list(const std::vector<bool>& missing_if_false) const {
     std::string s;
     for (int i = 0; i < n_; ++i)
-      if (!missing_if_false[static_cast<std::size_t>(i)]) s += (s.empty() ? "" : ", ") + std::to_string(i + 1);
+      if (!missing_if_false[static_cast<std::size_t>(i)])
+        s += (s.empty() ? "" : ", ") + std::to_string(i + 1);
     return s;
   }
 
@@ -186,8 +190,9 @@ class PlantNode {
       s.theta = m[2 * n_ + i];
       s.thetad = m[3 * n_ + i];
       s.publish_ns = dds::monotonic_ns();
-      if (!states_.write(s)) log("warning: DDS refused the state of joint %d, tick %llu", i + 1,
-                                 static_cast<unsigned long long>(k));
+      if (!states_.write(s))
+        log("warning: DDS refused the state of joint %d, tick %llu", i + 1,
+            static_cast<unsigned long long>(k));
       if (trace_.has_latency()) trace_.state_publish_ns(row, i) = s.publish_ns;
     }
     publish_ns_[k] = dds::monotonic_ns() - t0;
@@ -215,14 +220,19 @@ class PlantNode {
     return -1;
   }
 
+  int solver_failed(const plant::SimStatus& st, std::uint64_t k) {
+    log("error: CVODE failed in tick %llu (t = %.6f s): %s (%d)",
+        static_cast<unsigned long long>(k), stepper_.time(), st.name, st.flag);
+    return kExitSolver;
+  }
+
+  /// Lockstep: one advance over the whole sample with u_ held.
   bool advance(double duration_s, std::uint64_t k) {
-    if (!(duration_s > 0.0)) return true;
     const std::int64_t t0 = dds::monotonic_ns();
     const plant::SimStatus st = stepper_.advance(u_, duration_s);
-    if (k < physics_ns_.size()) physics_ns_[k] += dds::monotonic_ns() - t0;
+    physics_ns_[k] += dds::monotonic_ns() - t0;
     if (st.ok()) return true;
-    log("error: CVODE failed in tick %llu (t = %.6f s): %s (%d)", static_cast<unsigned long long>(k),
-        stepper_.time(), st.name, st.flag);
+    solver_failed(st, k);
     return false;
   }
 
@@ -283,7 +293,7 @@ class PlantNode {
       publish_states(k);
       std::fill(got_.begin(), got_.end(), false);
       int pending = n_;
-      double done_s = 0.0;  // the simulator is at tick_start + done_s
+      sample_.begin();
       for (;;) {
         const std::uint64_t seen = wake_.generation();
         while (commands_.take(c)) {
@@ -291,22 +301,21 @@ class PlantNode {
           if (i < 0) continue;
           const auto iz = static_cast<std::size_t>(i);
           last_command_ns = std::max(last_command_ns, c.receive_ns);
-          if (static_cast<std::int64_t>(c.value.tick) <= last_applied_[iz] ||
-              c.value.tick > k) {
+          if (static_cast<std::int64_t>(c.value.tick) <= last_applied_[iz] || c.value.tick > k) {
             ++stale_;
             continue;
           }
           // The command takes effect at its arrival instant inside this sample.
-          const double offset =
-              std::clamp(static_cast<double>(c.receive_ns - tick_start) * 1e-9, done_s, T);
-          if (!advance(offset - done_s, k)) return kExitSolver;
-          done_s = std::max(done_s, offset);
-          u_[i] = c.value.u;
+          double offset = 0.0;
+          const std::int64_t t0 = dds::monotonic_ns();
+          const plant::SimStatus st = sample_.apply(
+              i, c.value.u, static_cast<double>(c.receive_ns - tick_start) * 1e-9, &offset);
+          physics_ns_[k] += dds::monotonic_ns() - t0;
+          if (!st.ok()) return solver_failed(st, k);
           last_applied_[iz] = static_cast<std::int64_t>(c.value.tick);
           record_command(c, i);
           const auto row = static_cast<Eigen::Index>(c.value.tick);
-          trace_.apply_offset_s(row, i) =
-              static_cast<double>(k - c.value.tick) * T + offset;
+          trace_.apply_offset_s(row, i) = static_cast<double>(k - c.value.tick) * T + offset;
           if (c.value.tick == k) {
             got_[iz] = true;
             --pending;
@@ -331,10 +340,13 @@ class PlantNode {
               o_.no_command_timeout_ms, static_cast<unsigned long long>(k));
           zero_hold_ = true;
         }
-        u_.setZero();
+        sample_.hold_zero();
         ++zero_hold_ticks_;
       }
-      if (!advance(T - done_s, k)) return kExitSolver;
+      const std::int64_t t0 = dds::monotonic_ns();
+      const plant::SimStatus st = sample_.finish();
+      physics_ns_[k] += dds::monotonic_ns() - t0;
+      if (!st.ok()) return solver_failed(st, k);
       ticks_done_ = k + 1;
       if (shutdown.requested()) return kExitInterrupted;
     }
@@ -342,8 +354,8 @@ class PlantNode {
   }
 
   void finish(int rc) {
-    if (rc == kExitInterrupted) log("interrupted by signal after %llu ticks",
-                                    static_cast<unsigned long long>(ticks_done_));
+    if (rc == kExitInterrupted)
+      log("interrupted by signal after %llu ticks", static_cast<unsigned long long>(ticks_done_));
     nlohmann::json j;
     j["mode"] = o_.mode == PlantMode::kLockstep ? "lockstep" : "realtime";
     j["exit_code"] = rc;
@@ -412,6 +424,7 @@ class PlantNode {
   dds::Reader<dds::CommandTopic> commands_;
   dds::Reader<dds::StatusTopic> status_;
   PlantStepper stepper_;
+  SampleIntegrator sample_;  // realtime: splits each sample at the command arrivals
   Eigen::VectorXd u_;
   std::vector<bool> got_;
   std::vector<std::uint32_t> gains_version_;

@@ -12,18 +12,18 @@ namespace jointnet::runtime {
 enum class PlantMode { kLockstep, kRealtime };
 
 struct PlantNodeOptions {
-  std::string robot;               // robot YAML
+  std::string robot;  // robot YAML
   PlantMode mode = PlantMode::kLockstep;
-  double duration_s = 2.0;         // run length (s); ticks = round(duration / T)
-  std::optional<int> domain;       // else $JOINTNET_DOMAIN, else 0
-  std::string qos_file;            // else find_qos_file()
+  double duration_s = 2.0;    // run length (s); ticks = round(duration / T)
+  std::optional<int> domain;  // else $JOINTNET_DOMAIN, else 0
+  std::string qos_file;       // else find_qos_file()
   std::string profile = dds::kDefaultParticipantProfile;
   bool ideal_sensors = false;
-  std::string trace;               // CSV output (empty: none)
-  int lockstep_timeout_ms = 2000;  // lockstep: max wait for the n commands of one tick
-  int no_command_timeout_ms = 100; // realtime: no command at all for this long -> hold 0 V
+  std::string trace;                 // CSV output (empty: none)
+  int lockstep_timeout_ms = 2000;    // lockstep: max wait for the n commands of one tick
+  int no_command_timeout_ms = 100;   // realtime: no command at all for this long -> hold 0 V
   int discovery_timeout_ms = 20000;  // wait for n agents (state readers and command writers)
-  bool require_gains = false;      // also wait until every agent reports active gains
+  bool require_gains = false;        // also wait until every agent reports active gains
   bool quiet = false;
 };
 

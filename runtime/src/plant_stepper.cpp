@@ -1,5 +1,7 @@
 #include "jointnet/runtime/plant_stepper.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "jointnet/plant/errors.hpp"
@@ -38,5 +40,27 @@ const Eigen::VectorXd& PlantStepper::measure() noexcept {
 plant::SimStatus PlantStepper::advance(const Eigen::VectorXd& u, double duration_s) noexcept {
   return sim_.advance(u, duration_s);
 }
+
+SampleIntegrator::SampleIntegrator(PlantStepper& plant)
+    : plant_(plant), u_(Eigen::VectorXd::Zero(plant.num_joints())) {}
+
+plant::SimStatus SampleIntegrator::advance_to(double offset_s) noexcept {
+  if (!(offset_s > done_s_)) return {};
+  const plant::SimStatus st = plant_.advance(u_, offset_s - done_s_);
+  if (st.ok()) done_s_ = offset_s;
+  return st;
+}
+
+plant::SimStatus SampleIntegrator::apply(int joint, double u, double offset_s,
+                                         double* applied_offset_s) noexcept {
+  const double T = plant_.period_s();
+  const double at = std::isnan(offset_s) ? done_s_ : std::clamp(offset_s, done_s_, T);
+  if (applied_offset_s != nullptr) *applied_offset_s = at;
+  const plant::SimStatus st = advance_to(at);
+  if (st.ok() && joint >= 0 && joint < u_.size()) u_[joint] = u;
+  return st;
+}
+
+plant::SimStatus SampleIntegrator::finish() noexcept { return advance_to(plant_.period_s()); }
 
 }  // namespace jointnet::runtime

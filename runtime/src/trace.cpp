@@ -102,8 +102,8 @@ void write_trace_csv(std::ostream& out, const Trace& tr) {
     for (int j = 0; j < 4 * n; ++j) out << ',', put(out, tr.x_measured(r, j));
     for (int i = 0; i < n; ++i) out << ',', put(out, tr.u(r, i));
     if (lat) {
-      for (const TickMatrixNs* m : {&tr.state_publish_ns, &tr.agent_receive_ns,
-                                    &tr.agent_publish_ns, &tr.plant_receive_ns})
+      for (const TickMatrixNs* m :
+           {&tr.state_publish_ns, &tr.agent_receive_ns, &tr.agent_publish_ns, &tr.plant_receive_ns})
         for (int i = 0; i < n; ++i) out << ',', put(out, (*m)(r, i));
       for (int i = 0; i < n; ++i) out << ',', put(out, tr.apply_offset_s(r, i));
     }
@@ -122,8 +122,9 @@ void write_trace_csv(const std::filesystem::path& path, const Trace& trace) {
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw plant::ConfigError(path.string() + ": cannot rename " + tmp.string() + ": " +
-                                   ec.message());
+  if (ec)
+    throw plant::ConfigError(path.string() + ": cannot rename " + tmp.string() + ": " +
+                             ec.message());
 }
 
 Trace read_trace_csv(const std::filesystem::path& path) {
@@ -147,7 +148,12 @@ Trace read_trace_csv(const std::filesystem::path& path) {
   need("tick");
   need("t");
   int n = 0;
-  while (col.count("q" + std::to_string(n + 1)) != 0) ++n;
+  const auto q_column = [](int joint) {  // (appending avoids a GCC 12 -Wrestrict false positive)
+    std::string name = "q";
+    name += std::to_string(joint);
+    return name;
+  };
+  while (col.count(q_column(n + 1)) != 0) ++n;
   if (n == 0) throw plant::ConfigError(path.string() + ": line 1: the header has no column 'q1'");
   const bool lat = col.count("state_pub_ns1") != 0;
   std::vector<std::vector<double>> cells;

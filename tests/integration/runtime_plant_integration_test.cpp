@@ -140,10 +140,14 @@ std::unique_ptr<Process> start_plant(int domain, std::vector<std::string> extra,
 
 dds::ReferenceKind to_dds(agents::ReferenceKind k) {
   switch (k) {
-    case agents::ReferenceKind::kStep: return dds::ReferenceKind::kStep;
-    case agents::ReferenceKind::kSine: return dds::ReferenceKind::kSine;
-    case agents::ReferenceKind::kCosine: return dds::ReferenceKind::kCosine;
-    case agents::ReferenceKind::kHold: break;
+    case agents::ReferenceKind::kStep:
+      return dds::ReferenceKind::kStep;
+    case agents::ReferenceKind::kSine:
+      return dds::ReferenceKind::kSine;
+    case agents::ReferenceKind::kCosine:
+      return dds::ReferenceKind::kCosine;
+    case agents::ReferenceKind::kHold:
+      break;
   }
   return dds::ReferenceKind::kHold;
 }
@@ -153,7 +157,9 @@ dds::ReferenceKind to_dds(agents::ReferenceKind k) {
 struct Harness {
   explicit Harness(int domain)
       : participant({"jointnet-runtime-test", domain, "", dds::kDefaultParticipantProfile}),
-        gains(participant), references(participant), status(participant, &wake) {}
+        gains(participant),
+        references(participant),
+        status(participant, &wake) {}
 
   /// Waits until every joint 1..n has a status satisfying pred.
   template <class Pred>
@@ -175,7 +181,8 @@ struct Harness {
 
   /// References first (confirmed by each agent's status message), then the gains (confirmed by
   /// active_version), so that every agent has both before the plant's tick 0.
-  void configure(const std::vector<agents::Gains>& g, const std::vector<agents::ReferenceSpec>& refs) {
+  void configure(const std::vector<agents::Gains>& g,
+                 const std::vector<agents::ReferenceSpec>& refs) {
     const int n = static_cast<int>(g.size());
     ASSERT_TRUE(references.wait_for_matched(n, 20s)) << "agents' reference readers not matched";
     ASSERT_TRUE(gains.wait_for_matched(n, 20s)) << "agents' gains readers not matched";
@@ -192,9 +199,9 @@ struct Harness {
       s.start_tick = r.start_tick;
       ASSERT_TRUE(references.write(s));
     }
-    ASSERT_TRUE(wait_all(n, [](const dds::StatusSample& s) {
-      return s.message.rfind("reference v1", 0) == 0;
-    }, 20s)) << "not every agent reported reference v1";
+    ASSERT_TRUE(wait_all(
+        n, [](const dds::StatusSample& s) { return s.message.rfind("reference v1", 0) == 0; }, 20s))
+        << "not every agent reported reference v1";
     for (int i = 0; i < n; ++i) {
       const auto& k = g[static_cast<std::size_t>(i)];
       dds::GainsSample s;
@@ -207,7 +214,8 @@ struct Harness {
       s.integrate_link_position = k.integrate_link_position;
       ASSERT_TRUE(gains.write(s));
     }
-    ASSERT_TRUE(wait_all(n, [](const dds::StatusSample& s) { return s.active_version == 1; }, 20s))
+    ASSERT_TRUE(wait_all(
+        n, [](const dds::StatusSample& s) { return s.active_version == 1; }, 20s))
         << "not every agent activated gains v1";
   }
 
@@ -242,8 +250,9 @@ TEST_F(RuntimePlant, LockstepOverDdsEqualsTheInProcessLoopTickByTick) {
 
   const std::string trace_path = ::testing::TempDir() + "/runtime_lockstep_trace.csv";
   std::filesystem::remove(trace_path);
-  auto plant = start_plant(kDomain, {"--mode", "lockstep", "--duration", "2", "--trace", trace_path,
-                                     "--lockstep-timeout-ms", "5000", "--require-gains", "--quiet"},
+  auto plant = start_plant(kDomain,
+                           {"--mode", "lockstep", "--duration", "2", "--trace", trace_path,
+                            "--lockstep-timeout-ms", "5000", "--require-gains", "--quiet"},
                            "runtime_plant_lockstep");
   const int rc = plant->wait(180s);
   ASSERT_EQ(rc, 0) << plant->log();
@@ -276,8 +285,9 @@ TEST_F(RuntimePlant, LockstepOverDdsEqualsTheInProcessLoopTickByTick) {
       ASSERT_EQ(dds_trace.reference(r, i), ref.reference(r, i)) << "r" << i + 1 << " at tick " << k;
     }
   }
-  std::printf("[ lockstep vs in-process ] %zu ticks x %d joints: max |dx| = %.3g, max |du| = %.3g\n",
-              ref.rows, n, worst_state, worst_u);
+  std::printf(
+      "[ lockstep vs in-process ] %zu ticks x %d joints: max |dx| = %.3g, max |du| = %.3g\n",
+      ref.rows, n, worst_state, worst_u);
   // The experiment is a real closed loop: every motor position (the integrator's, eq. 5)
   // followed its 10 degree step, and no link went far beyond it.
   for (int i = 0; i < n; ++i) {
@@ -295,12 +305,13 @@ TEST_F(RuntimePlant, LockstepTimeoutFailsNamingTheMissingJoint) {
   // (so discovery completes) but never answers.
   std::vector<std::unique_ptr<Process>> agents;
   for (int i = 1; i < n; ++i) agents.push_back(start_agent(i, kDomain));
-  dds::Participant p({"jointnet-runtime-test-silent", kDomain, "", dds::kDefaultParticipantProfile});
+  dds::Participant p(
+      {"jointnet-runtime-test-silent", kDomain, "", dds::kDefaultParticipantProfile});
   dds::Reader<dds::StateTopic> states(p, nullptr, dds::joint_filter(static_cast<std::uint16_t>(n)));
   dds::Writer<dds::CommandTopic> silent(p);
-  auto plant = start_plant(kDomain, {"--mode", "lockstep", "--duration", "1",
-                                     "--lockstep-timeout-ms", "500"},
-                           "runtime_plant_timeout");
+  auto plant = start_plant(
+      kDomain, {"--mode", "lockstep", "--duration", "1", "--lockstep-timeout-ms", "500"},
+      "runtime_plant_timeout");
   const int rc = plant->wait(60s);
   const std::string log = plant->log();
   EXPECT_EQ(rc, 3) << log;
@@ -333,9 +344,9 @@ TEST_F(RuntimePlant, RealtimeRunReportsLatencyAndStopsCleanlyOnSigterm) {
 
   // A 1 s realtime run to its end.
   const std::string trace_path = ::testing::TempDir() + "/runtime_realtime_trace.csv";
-  auto plant = start_plant(kDomain, {"--mode", "realtime", "--duration", "1", "--trace", trace_path,
-                                     "--quiet"},
-                           "runtime_plant_realtime");
+  auto plant = start_plant(
+      kDomain, {"--mode", "realtime", "--duration", "1", "--trace", trace_path, "--quiet"},
+      "runtime_plant_realtime");
   ASSERT_EQ(plant->wait(60s), 0) << plant->log();
   const auto s = nlohmann::json::parse(plant->out());
   std::printf("[ realtime 1 s ] %s\n", s.dump().c_str());
@@ -357,9 +368,9 @@ TEST_F(RuntimePlant, RealtimeRunReportsLatencyAndStopsCleanlyOnSigterm) {
 
   // A long run stopped by SIGTERM once it runs: exit 130, summary and partial trace written.
   const std::string part_path = ::testing::TempDir() + "/runtime_realtime_sigterm.csv";
-  auto longer = start_plant(kDomain, {"--mode", "realtime", "--duration", "60", "--trace",
-                                      part_path},
-                            "runtime_plant_sigterm");
+  auto longer =
+      start_plant(kDomain, {"--mode", "realtime", "--duration", "60", "--trace", part_path},
+                  "runtime_plant_sigterm");
   ASSERT_TRUE(longer->wait_log("running", 30s)) << longer->log();
   longer->signal(SIGTERM);
   EXPECT_EQ(longer->wait(10s), 130) << longer->log();
@@ -389,7 +400,8 @@ TEST_F(RuntimePlant, DesignerNodeGainsFileReachesLateAgents) {
   EXPECT_EQ(designer_node.wait(90s), 0) << designer_node.log();
   EXPECT_NE(designer_node.log().find("(4/4)"), std::string::npos) << designer_node.log();
   Harness h(kDomain);
-  EXPECT_TRUE(h.wait_all(n, [](const dds::StatusSample& s) { return s.active_version == 3; }, 20s));
+  EXPECT_TRUE(h.wait_all(
+      n, [](const dds::StatusSample& s) { return s.active_version == 3; }, 20s));
   for (auto& a : agents) EXPECT_EQ(a->stop(), 0) << a->log();
 
   // A missing gains file: exit 1, the file named.

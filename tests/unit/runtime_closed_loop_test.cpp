@@ -122,7 +122,8 @@ TEST(RuntimeClosedLoop, IsDeterministicWithRealSensors) {
   int differ = 0;
   for (std::size_t k = 0; k < a.rows; ++k)
     for (Eigen::Index j = 0; j < 4 * n; ++j)
-      differ += a.x_true(static_cast<Eigen::Index>(k), j) != a.x_measured(static_cast<Eigen::Index>(k), j);
+      differ += a.x_true(static_cast<Eigen::Index>(k), j) !=
+                a.x_measured(static_cast<Eigen::Index>(k), j);
   EXPECT_GT(differ, 0);
   // Row k's u is the controller's answer to row k's reference (reference applied from tick 50).
   EXPECT_EQ(a.reference(49, 0), 0.0);
@@ -229,9 +230,78 @@ TEST(RuntimeClosedLoop, NonlinearStepStaysWithinTwoPercentOfTheLinearPrediction)
     EXPECT_GT(nl.q(ticks - 1, probe) - nl.q(0, probe), 0.8 * step);
     EXPECT_LT(max_u, robot.joint(0).voltage_limit);  // unsaturated, as the linear model assumes
     EXPECT_LE(worst, 0.02 * step) << "max |q_nonlinear - q_linear| = " << worst << " rad";
-    std::printf("[ step %s ] max |q_nl - q_lin| = %.3e rad = %.3f%% of the step; max |u| = %.2f V\n",
-                j < 0 ? "all" : std::to_string(j + 1).c_str(), worst, 100.0 * worst / step, max_u);
+    std::printf(
+        "[ step %s ] max |q_nl - q_lin| = %.3e rad = %.3f%% of the step; max |u| = %.2f V\n",
+        j < 0 ? "all" : std::to_string(j + 1).c_str(), worst, 100.0 * worst / step, max_u);
   }
+}
+
+// --- the realtime sample split (SampleIntegrator) ---------------------------------------------
+
+TEST(RuntimeSampleIntegrator, SplitsTheSampleAtTheArrivalOffsets) {
+  const plant::RobotModel& robot = arm();
+  const int n = robot.num_joints();
+  const double T = robot.sample_period_s();
+  runtime::PlantOptions o;
+  o.ideal_sensors = true;
+  runtime::PlantStepper a(robot, o), b(robot, o);
+  runtime::SampleIntegrator s(a);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(n);
+  // Sample 0: joint 1 at 0.2 T, joint 3 at 0.6 T, joint 2 "at 0.4 T" but taken after joint 3 (it
+  // takes effect at 0.6 T), joint 4 "after the end" (at T: no effect in this sample).
+  s.begin();
+  double at = -1.0;
+  ASSERT_TRUE(s.apply(0, 2.0, 0.2 * T, &at).ok());
+  EXPECT_DOUBLE_EQ(at, 0.2 * T);
+  ASSERT_TRUE(s.apply(2, -1.0, 0.6 * T, &at).ok());
+  ASSERT_TRUE(s.apply(1, 0.5, 0.4 * T, &at).ok());
+  EXPECT_DOUBLE_EQ(at, 0.6 * T);
+  ASSERT_TRUE(s.apply(3, 3.0, 1.5 * T, &at).ok());
+  EXPECT_DOUBLE_EQ(at, T);
+  ASSERT_TRUE(s.finish().ok());
+  // The same by hand.
+  ASSERT_TRUE(b.advance(u, 0.2 * T).ok());
+  u[0] = 2.0;
+  ASSERT_TRUE(b.advance(u, 0.6 * T - 0.2 * T).ok());
+  u[2] = -1.0;
+  u[1] = 0.5;
+  ASSERT_TRUE(b.advance(u, T - 0.6 * T).ok());
+  u[3] = 3.0;
+  for (int j = 0; j < 4 * n; ++j) EXPECT_EQ(a.state()[j], b.state()[j]) << j;
+  EXPECT_EQ(a.time(), b.time());
+  EXPECT_EQ(s.held(), u);
+  // Sample 1: a command at offset 0 and nothing else is the plain zero-order hold.
+  s.begin();
+  ASSERT_TRUE(s.apply(0, 1.0, -0.3 * T, &at).ok());
+  EXPECT_EQ(at, 0.0);
+  ASSERT_TRUE(s.finish().ok());
+  u[0] = 1.0;
+  ASSERT_TRUE(b.advance(u, T).ok());
+  for (int j = 0; j < 4 * n; ++j) EXPECT_EQ(a.state()[j], b.state()[j]) << j;
+}
+
+TEST(RuntimeSampleIntegrator, AnEarlierArrivalActsLongerOnTheMotor) {
+  // A voltage step on joint 1's motor from rest: the motor velocity at the end of the sample
+  // grows with the time the new voltage acted, i.e. it falls as the arrival offset grows.
+  const plant::RobotModel& robot = arm();
+  const double T = robot.sample_period_s();
+  const int n = robot.num_joints();
+  std::vector<double> thetad;
+  for (double offset : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+    runtime::PlantOptions o;
+    o.ideal_sensors = true;
+    runtime::PlantStepper p(robot, o);
+    runtime::SampleIntegrator s(p);
+    const Eigen::VectorXd u0 = plant::linearize_at_home(robot).equilibrium.u;
+    for (int i = 0; i < n; ++i) ASSERT_TRUE(s.apply(i, u0[i], 0.0).ok());  // hold gravity
+    ASSERT_TRUE(s.apply(0, u0[0] + 5.0, offset * T).ok());
+    ASSERT_TRUE(s.finish().ok());
+    EXPECT_NEAR(p.time(), T, 1e-15);
+    thetad.push_back(p.state()[3 * n + 0]);
+  }
+  for (std::size_t m = 1; m < thetad.size(); ++m) EXPECT_LT(thetad[m], thetad[m - 1]) << m;
+  EXPECT_NEAR(thetad.back(), 0.0, 1e-9);  // arrived at the end: no effect in this sample
+  EXPECT_GT(thetad.front(), 0.0);
 }
 
 }  // namespace

@@ -17,15 +17,15 @@ using TickMatrixNs = Eigen::Matrix<std::int64_t, Eigen::Dynamic, Eigen::Dynamic,
 /// and as measured), the reference r(k) the controllers used and the voltage u(k) that answered
 /// it. Storage is allocated up front (allocate()), so recording allocates nothing.
 struct Trace {
-  int num_joints = 0;     ///< n
-  double period_s = 0.0;  ///< T (s)
-  std::size_t rows = 0;   ///< ticks recorded so far
+  int num_joints = 0;               ///< n
+  double period_s = 0.0;            ///< T (s)
+  std::size_t rows = 0;             ///< ticks recorded so far
   std::vector<std::uint64_t> tick;  ///< k per row
   std::vector<double> time_s;       ///< simulation time k T per row (s)
-  TickMatrix x_true;      ///< rows × 4n, [q; qd; θ; θd] in original order (rad, rad/s)
-  TickMatrix x_measured;  ///< rows × 4n, the same as the sensors read it
-  TickMatrix reference;   ///< rows × n, r_i(k) (rad); NaN if unknown (no command)
-  TickMatrix u;           ///< rows × n, u_i(k) (V) of joint i's command of tick k; NaN if none
+  TickMatrix x_true;                ///< rows × 4n, [q; qd; θ; θd] in original order (rad, rad/s)
+  TickMatrix x_measured;            ///< rows × 4n, the same as the sensors read it
+  TickMatrix reference;             ///< rows × n, r_i(k) (rad); NaN if unknown (no command)
+  TickMatrix u;  ///< rows × n, u_i(k) (V) of joint i's command of tick k; NaN if none
   /// Realtime only (empty otherwise): CLOCK_MONOTONIC ns per row and joint; 0 if unknown.
   TickMatrixNs state_publish_ns;  ///< plant published state k
   TickMatrixNs agent_receive_ns;  ///< agent received it
@@ -41,7 +41,9 @@ struct Trace {
   /// Trims the storage to `rows` (after a run that stopped early).
   void shrink_to_rows();
 
-  double q(std::size_t row, int joint) const { return x_true(static_cast<Eigen::Index>(row), joint); }
+  double q(std::size_t row, int joint) const {
+    return x_true(static_cast<Eigen::Index>(row), joint);
+  }
   double theta(std::size_t row, int joint) const {
     return x_true(static_cast<Eigen::Index>(row), 2 * num_joints + joint);
   }
