@@ -4,7 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "designer_node.hpp"
+#include "jointnet/runtime/designer_node.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{

@@ -1,4 +1,4 @@
-#include "designer_node.hpp"
+#include "jointnet/runtime/designer_node.hpp"
 
 #include <chrono>
 #include <cmath>

@@ -6,7 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "plant_node.hpp"
+#include "jointnet/runtime/plant_node.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"jointnet-plant: the nonlinear arm (CVODE) behind DDS, in lockstep or realtime"};

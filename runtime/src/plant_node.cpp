@@ -1,6 +1,6 @@
 // The plant node. DDS listeners (in jointnet::dds::Reader) only copy samples into value types and
 // wake `wake`; this thread measures, publishes, collects commands and integrates.
-#include "plant_node.hpp"
+#include "jointnet/runtime/plant_node.hpp"
 
 #include <time.h>
 
