@@ -310,13 +310,32 @@ TEST_F(RuntimePlant, LockstepTimeoutFailsNamingTheMissingJoint) {
   dds::Reader<dds::StateTopic> states(p, nullptr, dds::joint_filter(static_cast<std::uint16_t>(n)));
   dds::Writer<dds::CommandTopic> silent(p);
   auto plant = start_plant(
-      kDomain, {"--mode", "lockstep", "--duration", "1", "--lockstep-timeout-ms", "500"},
+      kDomain, {"--mode", "lockstep", "--duration", "1", "--lockstep-timeout-ms", "1500"},
       "runtime_plant_timeout");
+  // Tick 0 has started once joint n's state arrives. Then two commands the plant must not count
+  // as joint n's answer: one for a joint the robot does not have, one for another tick.
+  dds::Received<dds::StateSample> first;
+  ASSERT_TRUE(states.take_wait(first, 30s)) << plant->log();
+  EXPECT_EQ(first.value.tick, 0u);
+  EXPECT_EQ(first.value.joint_id, n);
+  dds::CommandSample bogus;
+  bogus.joint_id = 9;
+  bogus.tick = 0;
+  ASSERT_TRUE(silent.write(bogus));
+  bogus.joint_id = static_cast<std::uint16_t>(n);
+  bogus.tick = 5;
+  ASSERT_TRUE(silent.write(bogus));
   const int rc = plant->wait(60s);
   const std::string log = plant->log();
   EXPECT_EQ(rc, 3) << log;
   EXPECT_NE(log.find("lockstep timeout"), std::string::npos) << log;
   EXPECT_NE(log.find("joint(s) " + std::to_string(n) + " "), std::string::npos) << log;
+  EXPECT_NE(log.find("ignored a command for joint 9"), std::string::npos) << log;
+  const auto summary = nlohmann::json::parse(plant->out());
+  EXPECT_EQ(summary["exit_code"], 3);
+  EXPECT_EQ(summary["foreign_commands"], 1);
+  EXPECT_EQ(summary["stale_commands"], 1);
+  EXPECT_EQ(summary["ticks"], 0);
   for (auto& a : agents) EXPECT_EQ(a->stop(), 0) << a->log();
 }
 
