@@ -124,6 +124,13 @@ fdds::Topic* Participant::topic_impl(const char* name, fdds::TopicDataType* (*ma
   std::lock_guard lock(mutex_);
   if (auto it = topics_.find(name); it != topics_.end()) return it->second;
   fdds::TypeSupport type(make());
+  // Announce no TypeObject/TypeInformation in discovery. Otherwise Fast DDS 2.9 rebuilds every
+  // remote endpoint's COMPLETE TypeObject into a DynamicType on its receive threads
+  // (PDP::check_and_notify_type_discovery), concurrently, and TypeObjectFactory crashes
+  // (SIGSEGV in DynamicType::get_all_members, seen in jointnet-plant). Content filters evaluate
+  // with the locally registered TypeObject and keep working.
+  type->auto_fill_type_object(false);
+  type->auto_fill_type_information(false);
   if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error(std::string("could not register the DDS type of topic ") + name);
   fdds::Topic* topic =
