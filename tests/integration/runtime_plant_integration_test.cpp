@@ -108,8 +108,11 @@ class Process {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < deadline) {
       if (log().find(text) != std::string::npos) return true;
-      if (pid_ > 0 && waitpid(pid_, nullptr, WNOHANG) == pid_) {  // died: no reap of code needed
+      int status = 0;
+      if (pid_ > 0 && waitpid(pid_, &status, WNOHANG) == pid_) {  // it ended
         pid_ = -1;
+        code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+        signal_ = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
         return log().find(text) != std::string::npos;
       }
       std::this_thread::sleep_for(10ms);  // polling a file, bounded by the deadline
@@ -117,9 +120,16 @@ class Process {
     return false;
   }
 
+  /// How it ended, for messages: "running", "exit N" or "signal N".
+  std::string how() const {
+    if (pid_ > 0) return "running";
+    return signal_ != 0 ? "signal " + std::to_string(signal_) : "exit " + std::to_string(code_);
+  }
+
  private:
   pid_t pid_ = -1;
   int code_ = -1;
+  int signal_ = 0;
   std::string out_, err_;
 };
 
@@ -246,7 +256,10 @@ TEST_F(RuntimePlant, LockstepOverDdsEqualsTheInProcessLoopTickByTick) {
   for (auto& a : agents) ASSERT_TRUE(a->started());
   Harness h(kDomain);
   h.configure(design.gains, refs);
-  if (HasFatalFailure()) return;
+  if (HasFatalFailure()) {
+    for (auto& a : agents) ADD_FAILURE() << "agent " << a->how() << ": " << a->log();
+    return;
+  }
 
   const std::string trace_path = ::testing::TempDir() + "/runtime_lockstep_trace.csv";
   std::filesystem::remove(trace_path);
@@ -359,7 +372,10 @@ TEST_F(RuntimePlant, RealtimeRunReportsLatencyAndStopsCleanlyOnSigterm) {
   for (int i = 1; i <= n; ++i) agents.push_back(start_agent(i, kDomain));
   Harness h(kDomain);
   h.configure(design.gains, refs);
-  if (HasFatalFailure()) return;
+  if (HasFatalFailure()) {
+    for (auto& a : agents) ADD_FAILURE() << "agent " << a->how() << ": " << a->log();
+    return;
+  }
 
   // A 1 s realtime run to its end.
   const std::string trace_path = ::testing::TempDir() + "/runtime_realtime_trace.csv";
@@ -387,10 +403,19 @@ TEST_F(RuntimePlant, RealtimeRunReportsLatencyAndStopsCleanlyOnSigterm) {
 
   // A long run stopped by SIGTERM once it runs: exit 130, summary and partial trace written.
   const std::string part_path = ::testing::TempDir() + "/runtime_realtime_sigterm.csv";
+  dds::Reader<dds::StateTopic> watch(h.participant, nullptr, dds::joint_filter(1));
   auto longer =
       start_plant(kDomain, {"--mode", "realtime", "--duration", "60", "--trace", part_path},
                   "runtime_plant_sigterm");
-  ASSERT_TRUE(longer->wait_log("running", 30s)) << longer->log();
+  ASSERT_TRUE(longer->wait_log("running", 30s)) << longer->how() << "\n" << longer->log();
+  {  // wait until it has run a few ticks (joint 1's state of tick >= 10)
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    dds::Received<dds::StateSample> st;
+    bool ticking = false;
+    while (!ticking && std::chrono::steady_clock::now() < deadline)
+      ticking = watch.take_wait(st, 1s) && st.value.tick >= 10;
+    ASSERT_TRUE(ticking) << longer->how() << "\n" << longer->log();
+  }
   longer->signal(SIGTERM);
   EXPECT_EQ(longer->wait(10s), 130) << longer->log();
   EXPECT_NE(longer->log().find("interrupted by signal"), std::string::npos) << longer->log();
