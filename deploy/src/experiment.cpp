@@ -9,120 +9,106 @@
 namespace jointnet::deploy {
 namespace {
 
-std::uint64_t to_tick(double t_s, double period_s) {
-  return static_cast<std::uint64_t>(std::llround(t_s / period_s));
-}
+using agents::ReferenceKind;
+using agents::ReferenceSpec;
 
-ReferenceSegment segment(agents::ReferenceKind kind, double start_s, double period_s,
-                         double amplitude = 0.0, double frequency = 0.0, double offset = 0.0) {
-  ReferenceSegment s;
+ReferenceSpec spec(ReferenceKind kind, double start_s, double T, double amplitude = 0.0,
+                   double frequency = 0.0, double offset = 0.0) {
+  ReferenceSpec s;
   s.kind = kind;
   s.amplitude_rad = amplitude;
   s.frequency_hz = frequency;
   s.offset_rad = offset;
-  s.period_s = period_s;
-  s.start_tick = to_tick(start_s, period_s);
+  s.period_s = T;
+  s.start_tick = static_cast<std::uint64_t>(std::llround(start_s / T));
+  s.version = 1;
   return s;
 }
 
-void sort_schedules(Experiment& e) {
-  for (auto& s : e.schedule) {
-    std::stable_sort(s.begin(), s.end(), [](const auto& a, const auto& b) {
-      return a.start_tick < b.start_tick;
-    });
-    if (s.empty() || s.front().start_tick != 0) {
-      s.insert(s.begin(), segment(agents::ReferenceKind::kHold, 0.0, e.period_s));
-    }
+Phase step_phase(const std::string& name, int n, double T, double len, double amplitude,
+                 const std::vector<int>& joints) {
+  Phase p;
+  p.name = name;
+  p.duration_s = len;
+  p.references.assign(static_cast<std::size_t>(n), spec(ReferenceKind::kHold, 0.0, T));
+  for (int j : joints) {
+    p.references[static_cast<std::size_t>(j - 1)] = spec(ReferenceKind::kStep, kSettleS, T, amplitude);
+    AnalysisWindow w;
+    w.joint = j;
+    w.label = "step";
+    w.from_s = kSettleS;
+    w.to_s = len;
+    w.step_rad = amplitude;
+    p.windows.push_back(w);
   }
+  return p;
 }
 
-// The paper's sine part from t0: sines on every joint but joint 2, which follows 10°(1 − cos),
-// each starting 0.5 s into the phase from home.
-void add_sines(Experiment& e, int n, double t0, double len, double amplitude) {
-  const double T = e.period_s;
-  const double start = t0 + 0.5;
+// The paper's sine test: sines on every joint but joint 2, which follows 10°(1 − cos) (a cosine
+// with offset A and amplitude −A), all from kSettleS; fitted after one period of transient.
+Phase sine_phase(int n, double T, double len, double amplitude) {
+  Phase p;
+  p.name = "sine";
+  p.duration_s = len;
   for (int j = 1; j <= n; ++j) {
-    auto& s = e.schedule[static_cast<std::size_t>(j - 1)];
-    s.push_back(segment(agents::ReferenceKind::kHold, t0, T));
-    if (j == 2) {
-      s.push_back(segment(agents::ReferenceKind::kCosine, start, T, -amplitude, 1.0, amplitude));
-    } else {
-      s.push_back(segment(agents::ReferenceKind::kSine, start, T, amplitude, 1.0, 0.0));
-    }
+    const bool cosine = j == 2;
+    p.references.push_back(cosine ? spec(ReferenceKind::kCosine, kSettleS, T, -amplitude, 1.0, amplitude)
+                                  : spec(ReferenceKind::kSine, kSettleS, T, amplitude, 1.0));
     AnalysisWindow w;
     w.joint = j;
     w.kind = AnalysisWindow::Kind::kSine;
-    w.label = j == 2 ? "cosine" : "sine";
-    w.from_s = start + 1.0;  // one period of transient
-    w.to_s = t0 + len;
+    w.label = cosine ? "cosine" : "sine";
+    w.from_s = kSettleS + 1.0;
+    w.to_s = len;
     w.frequency_hz = 1.0;
-    e.windows.push_back(w);
+    p.windows.push_back(w);
   }
+  return p;
 }
 
 }  // namespace
 
-std::uint64_t Experiment::ticks() const { return to_tick(duration_s, period_s); }
+std::uint64_t Phase::ticks(double period_s) const {
+  return static_cast<std::uint64_t>(std::llround(duration_s / period_s));
+}
 
-double schedule_at(const std::vector<ReferenceSegment>& schedule, std::uint64_t tick) noexcept {
-  if (schedule.empty()) return 0.0;
-  const ReferenceSegment* cur = &schedule.front();
-  for (const auto& s : schedule) {
-    if (s.start_tick <= tick) cur = &s;
-  }
-  return agents::reference_at(*cur, tick);
+double Experiment::duration_s() const {
+  double d = 0.0;
+  for (const auto& p : phases) d += p.duration_s;
+  return d;
 }
 
 Experiment make_experiment(const std::string& name, int n, double T, double duration_s,
                            double amplitude) {
   if (n < 1) throw std::invalid_argument("make_experiment: need at least one joint");
   if (!(T > 0.0)) throw std::invalid_argument("make_experiment: period must be > 0");
+  if (!std::isfinite(amplitude) || amplitude == 0.0) {
+    throw std::invalid_argument("make_experiment: amplitude must be finite and non-zero");
+  }
+  if (duration_s != 0.0 && !(duration_s > kSettleS + 0.5 && std::isfinite(duration_s))) {
+    throw std::invalid_argument("make_experiment: --duration must be > " +
+                                std::to_string(kSettleS + 0.5) + " s");
+  }
+  const double step_len = duration_s > 0.0 ? duration_s : 5.0;
+  const double sine_len = duration_s > 0.0 ? duration_s : 6.0;
   Experiment e;
   e.name = name;
   e.period_s = T;
-  e.schedule.resize(static_cast<std::size_t>(n));
-  constexpr double kStepPhase = 4.0, kSinePhase = 5.0, kStepAt = 0.5;
   if (name == "paper") {
     for (int j = 1; j <= n; ++j) {
-      const double t0 = (j - 1) * kStepPhase;
-      for (int i = 1; i <= n; ++i) {
-        e.schedule[static_cast<std::size_t>(i - 1)].push_back(segment(agents::ReferenceKind::kHold, t0, T));
-      }
-      e.schedule[static_cast<std::size_t>(j - 1)].push_back(
-          segment(agents::ReferenceKind::kStep, t0 + kStepAt, T, amplitude));
-      AnalysisWindow w;
-      w.joint = j;
-      w.label = "step";
-      w.from_s = t0 + kStepAt;
-      w.to_s = t0 + kStepPhase;
-      w.step_rad = amplitude;
-      e.windows.push_back(w);
+      e.phases.push_back(step_phase("step_j" + std::to_string(j), n, T, step_len, amplitude, {j}));
     }
-    add_sines(e, n, n * kStepPhase, kSinePhase, amplitude);
-    e.duration_s = n * kStepPhase + kSinePhase;
+    e.phases.push_back(sine_phase(n, T, sine_len, amplitude));
   } else if (name == "step") {
-    const double len = duration_s > 0.0 ? duration_s : kStepPhase;
-    for (int j = 1; j <= n; ++j) {
-      e.schedule[static_cast<std::size_t>(j - 1)].push_back(
-          segment(agents::ReferenceKind::kStep, kStepAt, T, amplitude));
-      AnalysisWindow w;
-      w.joint = j;
-      w.label = "step";
-      w.from_s = kStepAt;
-      w.to_s = len;
-      w.step_rad = amplitude;
-      e.windows.push_back(w);
-    }
-    e.duration_s = len;
+    std::vector<int> all;
+    for (int j = 1; j <= n; ++j) all.push_back(j);
+    e.phases.push_back(step_phase("step", n, T, step_len, amplitude, all));
   } else if (name == "sine") {
-    const double len = duration_s > 0.0 ? duration_s : kSinePhase;
-    add_sines(e, n, 0.0, len, amplitude);
-    e.duration_s = len;
+    e.phases.push_back(sine_phase(n, T, sine_len, amplitude));
   } else {
     throw std::invalid_argument("unknown experiment '" + name +
                                 "' (expected paper, step, sine or a .yaml file)");
   }
-  sort_schedules(e);
   return e;
 }
 
@@ -145,13 +131,24 @@ double number(const std::filesystem::path& f, const YAML::Node& n, const std::st
   return v;
 }
 
+int joint_number(const std::filesystem::path& f, const YAML::Node& n, const std::string& field,
+                 int num_joints) {
+  const double v = number(f, n, field);
+  if (v != std::floor(v) || v < 1 || v > num_joints) {
+    bad(f, field, "value " + n.Scalar() + " must be a joint number 1.." + std::to_string(num_joints));
+  }
+  return static_cast<int>(v);
+}
+
 void only_keys(const std::filesystem::path& f, const YAML::Node& n, const std::string& field,
                const std::vector<std::string>& allowed) {
   if (!n.IsMap()) bad(f, field, "expected a mapping");
   for (const auto& kv : n) {
     const auto k = kv.first.as<std::string>();
     if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
-      bad(f, field + "." + k, "unknown field '" + k + "'");
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      bad(f, field + "." + k, "unknown field '" + k + "' (expected one of: " + list + ")");
     }
   }
 }
@@ -165,78 +162,79 @@ Experiment load_experiment(const std::filesystem::path& f, int n, double T) {
   } catch (const YAML::Exception& ex) {
     throw std::runtime_error(f.string() + ": cannot read the experiment: " + ex.what());
   }
-  only_keys(f, root, "<top level>", {"experiment", "duration_s", "joints", "analyze"});
+  only_keys(f, root, "<top level>", {"experiment", "phases"});
   Experiment e;
   e.name = root["experiment"] ? root["experiment"].as<std::string>() : f.stem().string();
   e.period_s = T;
-  e.duration_s = number(f, root["duration_s"], "duration_s");
-  if (!(e.duration_s > 0.0)) bad(f, "duration_s", "must be > 0");
-  e.schedule.resize(static_cast<std::size_t>(n));
-  const auto joints = root["joints"];
-  if (!joints || !joints.IsSequence()) bad(f, "joints", "expected a list of {joint, segments}");
-  for (std::size_t i = 0; i < joints.size(); ++i) {
-    const std::string p = "joints[" + std::to_string(i) + "]";
-    only_keys(f, joints[i], p, {"joint", "segments"});
-    const double jd = number(f, joints[i]["joint"], p + ".joint");
-    if (jd != std::floor(jd) || jd < 1 || jd > n) {
-      bad(f, p + ".joint", "value " + joints[i]["joint"].Scalar() + " must be a joint number 1.." + std::to_string(n));
-    }
-    const auto segs = joints[i]["segments"];
-    if (!segs || !segs.IsSequence()) bad(f, p + ".segments", "expected a list");
-    for (std::size_t s = 0; s < segs.size(); ++s) {
-      const std::string q = p + ".segments[" + std::to_string(s) + "]";
-      only_keys(f, segs[s], q, {"kind", "start_s", "amplitude_rad", "frequency_hz", "offset_rad"});
-      if (!segs[s]["kind"]) bad(f, q + ".kind", "missing required field");
-      const auto kind = segs[s]["kind"].as<std::string>();
-      agents::ReferenceKind k;
-      if (kind == "hold") k = agents::ReferenceKind::kHold;
-      else if (kind == "step") k = agents::ReferenceKind::kStep;
-      else if (kind == "sine") k = agents::ReferenceKind::kSine;
-      else if (kind == "cosine") k = agents::ReferenceKind::kCosine;
-      else bad(f, q + ".kind", "value '" + kind + "' must be hold, step, sine or cosine");
-      const double start = number(f, segs[s]["start_s"], q + ".start_s");
-      if (start < 0 || start >= e.duration_s) bad(f, q + ".start_s", "must be in [0, duration_s)");
-      const double amp = segs[s]["amplitude_rad"] ? number(f, segs[s]["amplitude_rad"], q + ".amplitude_rad") : 0.0;
-      const double freq = segs[s]["frequency_hz"] ? number(f, segs[s]["frequency_hz"], q + ".frequency_hz") : 0.0;
-      const double off = segs[s]["offset_rad"] ? number(f, segs[s]["offset_rad"], q + ".offset_rad") : 0.0;
-      if ((k == agents::ReferenceKind::kSine || k == agents::ReferenceKind::kCosine) && !(freq > 0.0)) {
-        bad(f, q + ".frequency_hz", "a sine or cosine needs frequency_hz > 0");
+  const auto phases = root["phases"];
+  if (!phases || !phases.IsSequence() || phases.size() == 0) bad(f, "phases", "expected a non-empty list");
+  for (std::size_t pi = 0; pi < phases.size(); ++pi) {
+    const std::string pp = "phases[" + std::to_string(pi) + "]";
+    const auto ph = phases[pi];
+    only_keys(f, ph, pp, {"name", "duration_s", "references", "analyze"});
+    Phase p;
+    p.name = ph["name"] ? ph["name"].as<std::string>() : "phase" + std::to_string(pi + 1);
+    p.duration_s = number(f, ph["duration_s"], pp + ".duration_s");
+    if (!(p.duration_s > 0.0)) bad(f, pp + ".duration_s", "must be > 0");
+    p.references.assign(static_cast<std::size_t>(n), spec(ReferenceKind::kHold, 0.0, T));
+    if (const auto refs = ph["references"]) {
+      if (!refs.IsSequence()) bad(f, pp + ".references", "expected a list");
+      for (std::size_t i = 0; i < refs.size(); ++i) {
+        const std::string q = pp + ".references[" + std::to_string(i) + "]";
+        only_keys(f, refs[i], q, {"joint", "kind", "start_s", "amplitude_rad", "frequency_hz", "offset_rad"});
+        const int j = joint_number(f, refs[i]["joint"], q + ".joint", n);
+        if (!refs[i]["kind"]) bad(f, q + ".kind", "missing required field");
+        const auto kind = refs[i]["kind"].as<std::string>();
+        ReferenceKind k;
+        if (kind == "hold") k = ReferenceKind::kHold;
+        else if (kind == "step") k = ReferenceKind::kStep;
+        else if (kind == "sine") k = ReferenceKind::kSine;
+        else if (kind == "cosine") k = ReferenceKind::kCosine;
+        else bad(f, q + ".kind", "value '" + kind + "' must be hold, step, sine or cosine");
+        const double start = refs[i]["start_s"] ? number(f, refs[i]["start_s"], q + ".start_s") : 0.0;
+        if (start < 0 || start >= p.duration_s) bad(f, q + ".start_s", "value " + std::to_string(start) + " must be in [0, duration_s)");
+        const auto opt = [&](const char* key) {
+          return refs[i][key] ? number(f, refs[i][key], q + "." + key) : 0.0;
+        };
+        const double freq = opt("frequency_hz");
+        if ((k == ReferenceKind::kSine || k == ReferenceKind::kCosine) && !(freq > 0.0)) {
+          bad(f, q + ".frequency_hz", "a sine or cosine needs frequency_hz > 0");
+        }
+        p.references[static_cast<std::size_t>(j - 1)] =
+            spec(k, start, T, opt("amplitude_rad"), freq, opt("offset_rad"));
       }
-      e.schedule[static_cast<std::size_t>(jd - 1)].push_back(segment(k, start, T, amp, freq, off));
     }
+    if (const auto an = ph["analyze"]) {
+      if (!an.IsSequence()) bad(f, pp + ".analyze", "expected a list");
+      for (std::size_t i = 0; i < an.size(); ++i) {
+        const std::string q = pp + ".analyze[" + std::to_string(i) + "]";
+        only_keys(f, an[i], q, {"joint", "kind", "from_s", "to_s", "initial_rad", "step_rad", "frequency_hz"});
+        AnalysisWindow w;
+        w.joint = joint_number(f, an[i]["joint"], q + ".joint", n);
+        const auto kind = an[i]["kind"] ? an[i]["kind"].as<std::string>() : std::string();
+        w.from_s = number(f, an[i]["from_s"], q + ".from_s");
+        w.to_s = an[i]["to_s"] ? number(f, an[i]["to_s"], q + ".to_s") : p.duration_s;
+        if (!(w.from_s >= 0 && w.to_s > w.from_s && w.to_s <= p.duration_s + 1e-9)) {
+          bad(f, q, "needs 0 <= from_s < to_s <= duration_s");
+        }
+        if (kind == "step") {
+          w.kind = AnalysisWindow::Kind::kStep;
+          w.step_rad = number(f, an[i]["step_rad"], q + ".step_rad");
+          if (w.step_rad == 0.0) bad(f, q + ".step_rad", "must not be 0");
+          w.initial_rad = an[i]["initial_rad"] ? number(f, an[i]["initial_rad"], q + ".initial_rad") : 0.0;
+        } else if (kind == "sine") {
+          w.kind = AnalysisWindow::Kind::kSine;
+          w.frequency_hz = number(f, an[i]["frequency_hz"], q + ".frequency_hz");
+          if (!(w.frequency_hz > 0.0)) bad(f, q + ".frequency_hz", "must be > 0");
+        } else {
+          bad(f, q + ".kind", "value '" + kind + "' must be step or sine");
+        }
+        w.label = kind;
+        p.windows.push_back(w);
+      }
+    }
+    e.phases.push_back(p);
   }
-  if (const auto an = root["analyze"]) {
-    if (!an.IsSequence()) bad(f, "analyze", "expected a list");
-    for (std::size_t i = 0; i < an.size(); ++i) {
-      const std::string p = "analyze[" + std::to_string(i) + "]";
-      only_keys(f, an[i], p, {"joint", "kind", "from_s", "to_s", "initial_rad", "step_rad", "frequency_hz"});
-      AnalysisWindow w;
-      const double jd = number(f, an[i]["joint"], p + ".joint");
-      if (jd != std::floor(jd) || jd < 1 || jd > n) bad(f, p + ".joint", "must be a joint number 1.." + std::to_string(n));
-      w.joint = static_cast<int>(jd);
-      const auto kind = an[i]["kind"] ? an[i]["kind"].as<std::string>() : "";
-      w.from_s = number(f, an[i]["from_s"], p + ".from_s");
-      w.to_s = number(f, an[i]["to_s"], p + ".to_s");
-      if (!(w.from_s >= 0 && w.to_s > w.from_s && w.to_s <= e.duration_s + 1e-9)) {
-        bad(f, p, "needs 0 <= from_s < to_s <= duration_s");
-      }
-      if (kind == "step") {
-        w.kind = AnalysisWindow::Kind::kStep;
-        w.step_rad = number(f, an[i]["step_rad"], p + ".step_rad");
-        if (w.step_rad == 0.0) bad(f, p + ".step_rad", "must not be 0");
-        w.initial_rad = an[i]["initial_rad"] ? number(f, an[i]["initial_rad"], p + ".initial_rad") : 0.0;
-      } else if (kind == "sine") {
-        w.kind = AnalysisWindow::Kind::kSine;
-        w.frequency_hz = number(f, an[i]["frequency_hz"], p + ".frequency_hz");
-        if (!(w.frequency_hz > 0.0)) bad(f, p + ".frequency_hz", "must be > 0");
-      } else {
-        bad(f, p + ".kind", "value '" + kind + "' must be step or sine");
-      }
-      w.label = kind;
-      e.windows.push_back(w);
-    }
-  }
-  sort_schedules(e);
   return e;
 }
 

@@ -16,42 +16,45 @@ using ::testing::HasSubstr;
 
 TEST(PaperExperiment, StepsEachJointInTurnThenSines) {
   const auto e = make_experiment("paper", 4, 1e-3);
-  EXPECT_DOUBLE_EQ(e.duration_s, 21.0);
-  EXPECT_EQ(e.ticks(), 21000u);
-  ASSERT_EQ(e.schedule.size(), 4u);
-  // Joint 1 steps at 0.5 s, is home again during joint 2's step, then follows a 1 Hz sine.
-  EXPECT_DOUBLE_EQ(schedule_at(e.schedule[0], 499), 0.0);
-  EXPECT_NEAR(schedule_at(e.schedule[0], 500), kPaperAmplitudeRad, 1e-15);
-  EXPECT_NEAR(schedule_at(e.schedule[0], 3999), kPaperAmplitudeRad, 1e-15);
-  EXPECT_DOUBLE_EQ(schedule_at(e.schedule[0], 4000), 0.0);
-  EXPECT_DOUBLE_EQ(schedule_at(e.schedule[1], 4499), 0.0);
-  EXPECT_NEAR(schedule_at(e.schedule[1], 4500), kPaperAmplitudeRad, 1e-15);
-  // Only one joint is away from home during each step phase.
-  for (std::uint64_t k = 0; k < 16000; k += 7) {
-    int moved = 0;
-    for (const auto& s : e.schedule) moved += schedule_at(s, k) != 0.0;
-    ASSERT_LE(moved, 1) << "tick " << k;
+  ASSERT_EQ(e.phases.size(), 5u);
+  EXPECT_DOUBLE_EQ(e.duration_s(), 4 * 5.0 + 6.0);
+  for (int j = 1; j <= 4; ++j) {
+    const auto& p = e.phases[static_cast<std::size_t>(j - 1)];
+    EXPECT_EQ(p.name, "step_j" + std::to_string(j));
+    EXPECT_EQ(p.ticks(1e-3), 5000u);
+    ASSERT_EQ(p.references.size(), 4u);
+    // Only joint j steps, 10 degrees, after the settle time; the others hold home.
+    for (int i = 1; i <= 4; ++i) {
+      const auto& r = p.references[static_cast<std::size_t>(i - 1)];
+      EXPECT_DOUBLE_EQ(agents::reference_at(r, 999), 0.0);
+      EXPECT_NEAR(agents::reference_at(r, 1000), i == j ? kPaperAmplitudeRad : 0.0, 1e-15);
+    }
+    ASSERT_EQ(p.windows.size(), 1u);
+    EXPECT_EQ(p.windows[0].joint, j);
+    EXPECT_DOUBLE_EQ(p.windows[0].from_s, kSettleS);
   }
-  // Sines from 16.5 s: joint 1 sin, joint 2 10°(1 − cos), both continuous at the start.
-  const std::uint64_t s0 = 16500;
-  EXPECT_NEAR(schedule_at(e.schedule[0], s0), 0.0, 1e-15);
-  EXPECT_NEAR(schedule_at(e.schedule[1], s0), 0.0, 1e-15);
-  EXPECT_NEAR(schedule_at(e.schedule[0], s0 + 250), kPaperAmplitudeRad, 1e-9);  // quarter period
-  EXPECT_NEAR(schedule_at(e.schedule[1], s0 + 500), 2 * kPaperAmplitudeRad, 1e-9);  // half period
-  // One step and one sine window per joint.
-  ASSERT_EQ(e.windows.size(), 8u);
-  EXPECT_EQ(e.windows[1].joint, 2);
-  EXPECT_DOUBLE_EQ(e.windows[1].from_s, 4.5);
-  EXPECT_EQ(e.windows[5].label, "cosine");
+  // Sines: joint 1 sin, joint 2 10 deg (1 - cos), both continuous at their start.
+  const auto& s = e.phases[4];
+  EXPECT_NEAR(agents::reference_at(s.references[0], 1000), 0.0, 1e-15);
+  EXPECT_NEAR(agents::reference_at(s.references[1], 1000), 0.0, 1e-15);
+  EXPECT_NEAR(agents::reference_at(s.references[0], 1250), kPaperAmplitudeRad, 1e-9);
+  EXPECT_NEAR(agents::reference_at(s.references[1], 1500), 2 * kPaperAmplitudeRad, 1e-9);
+  ASSERT_EQ(s.windows.size(), 4u);
+  EXPECT_EQ(s.windows[1].label, "cosine");
+  EXPECT_EQ(s.windows[2].label, "sine");
 }
 
 TEST(BuiltinExperiments, StepAndSine) {
   const auto s = make_experiment("step", 2, 1e-3, 2.0, 0.01745);
-  EXPECT_DOUBLE_EQ(s.duration_s, 2.0);
-  EXPECT_NEAR(schedule_at(s.schedule[1], 600), 0.01745, 1e-15);
+  ASSERT_EQ(s.phases.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.duration_s(), 2.0);
+  EXPECT_NEAR(agents::reference_at(s.phases[0].references[1], 1600), 0.01745, 1e-15);
+  EXPECT_EQ(s.phases[0].windows.size(), 2u);
   const auto w = make_experiment("sine", 3, 1e-3);
-  EXPECT_EQ(w.windows.size(), 3u);
+  EXPECT_EQ(w.phases[0].windows.size(), 3u);
   EXPECT_THROW(make_experiment("bogus", 4, 1e-3), std::invalid_argument);
+  EXPECT_THROW(make_experiment("step", 4, 1e-3, 0.2), std::invalid_argument);
+  EXPECT_THROW(make_experiment("step", 4, 1e-3, 0.0, std::nan("")), std::invalid_argument);
 }
 
 std::filesystem::path write(const std::string& text) {
@@ -62,23 +65,28 @@ std::filesystem::path write(const std::string& text) {
   return p;
 }
 
-TEST(CustomExperiment, LoadsSegmentsAndWindows) {
+TEST(CustomExperiment, LoadsPhasesReferencesAndWindows) {
   const auto p = write(R"(experiment: my_test
-duration_s: 3
-joints:
-  - joint: 2
-    segments:
-      - {kind: step, start_s: 0.5, amplitude_rad: 0.05}
-      - {kind: hold, start_s: 2.0}
-analyze:
-  - {joint: 2, kind: step, from_s: 0.5, to_s: 2.0, step_rad: 0.05}
+phases:
+  - name: small_step
+    duration_s: 3
+    references:
+      - {joint: 2, kind: step, start_s: 1.0, amplitude_rad: 0.05}
+    analyze:
+      - {joint: 2, kind: step, from_s: 1.0, step_rad: 0.05}
+  - duration_s: 2
+    references:
+      - {joint: 1, kind: sine, amplitude_rad: 0.02, frequency_hz: 2}
 )");
   const auto e = load_experiment(p, 4, 1e-3);
   EXPECT_EQ(e.name, "my_test");
-  EXPECT_NEAR(schedule_at(e.schedule[1], 1000), 0.05, 1e-15);
-  EXPECT_DOUBLE_EQ(schedule_at(e.schedule[1], 2000), 0.0);
-  EXPECT_DOUBLE_EQ(schedule_at(e.schedule[0], 1000), 0.0);
-  ASSERT_EQ(e.windows.size(), 1u);
+  ASSERT_EQ(e.phases.size(), 2u);
+  EXPECT_NEAR(agents::reference_at(e.phases[0].references[1], 1500), 0.05, 1e-15);
+  EXPECT_DOUBLE_EQ(agents::reference_at(e.phases[0].references[0], 1500), 0.0);
+  ASSERT_EQ(e.phases[0].windows.size(), 1u);
+  EXPECT_DOUBLE_EQ(e.phases[0].windows[0].to_s, 3.0);
+  EXPECT_EQ(e.phases[1].name, "phase2");
+  EXPECT_NEAR(agents::reference_at(e.phases[1].references[0], 125), 0.02, 1e-12);
   std::filesystem::remove(p);
 }
 
@@ -95,17 +103,18 @@ void expect_rejected(const std::string& text, const std::vector<std::string>& pa
 }
 
 TEST(CustomExperiment, Rejections) {
-  expect_rejected("duration_s: 3\njoints: [{joint: 5, segments: []}]\n", {"joints[0].joint", "1..4"});
-  expect_rejected("duration_s: 3\njoints: [{joint: 1, segments: [{kind: ramp, start_s: 0}]}]\n",
-                  {"joints[0].segments[0].kind", "ramp"});
-  expect_rejected("duration_s: 3\njoints: [{joint: 1, segments: [{kind: sine, start_s: 0}]}]\n",
-                  {"frequency_hz"});
-  expect_rejected("duration_s: .nan\njoints: []\n", {"duration_s", "not finite"});
-  expect_rejected("duration_s: 3\njoints: []\nbogus: 1\n", {"bogus", "unknown field"});
-  expect_rejected("duration_s: 3\njoints: [{joint: 1, segments: [{kind: step, start_s: 9}]}]\n",
-                  {"start_s", "duration_s"});
-  expect_rejected("duration_s: 3\njoints: []\nanalyze: [{joint: 1, kind: step, from_s: 1, to_s: 9, step_rad: 1}]\n",
-                  {"analyze[0]", "to_s <= duration_s"});
+  const std::string head = "phases:\n  - duration_s: 3\n    references:\n      - ";
+  expect_rejected(head + "{joint: 5, kind: hold}\n", {"phases[0].references[0].joint", "1..4"});
+  expect_rejected(head + "{joint: 1, kind: ramp}\n", {"phases[0].references[0].kind", "ramp"});
+  expect_rejected(head + "{joint: 1, kind: sine}\n", {"frequency_hz"});
+  expect_rejected(head + "{joint: 1, kind: step, start_s: 9}\n", {"start_s", "duration_s"});
+  expect_rejected(head + "{joint: 1, kind: step, amplitude_rad: .inf}\n", {"amplitude_rad", "not finite"});
+  expect_rejected(head + "{joint: 1, kind: step, amplitud_rad: 1}\n", {"amplitud_rad", "unknown field"});
+  expect_rejected("phases:\n  - duration_s: .nan\n", {"phases[0].duration_s", "not finite"});
+  expect_rejected("phases: []\n", {"phases", "non-empty"});
+  expect_rejected("phases:\n  - duration_s: 3\nbogus: 1\n", {"bogus", "unknown field"});
+  expect_rejected("phases:\n  - duration_s: 3\n    analyze: [{joint: 1, kind: step, from_s: 1, to_s: 9, step_rad: 1}]\n",
+                  {"phases[0].analyze[0]", "to_s <= duration_s"});
 }
 
 }  // namespace
