@@ -1,9 +1,9 @@
 # jointnet::deploy: what the launcher computes from a run (metrics, percentiles), testable alone.
-add_library(jointnet_deploy src/metrics.cpp src/experiment.cpp)
+add_library(jointnet_deploy src/metrics.cpp src/experiment.cpp src/process.cpp src/report.cpp)
 add_library(jointnet::deploy ALIAS jointnet_deploy)
 target_include_directories(jointnet_deploy PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                   $<INSTALL_INTERFACE:include>)
-target_link_libraries(jointnet_deploy PUBLIC jointnet::agents PRIVATE Eigen3::Eigen yaml-cpp jointnet_warnings)
+target_link_libraries(jointnet_deploy PUBLIC jointnet::agents jointnet::runtime nlohmann_json::nlohmann_json PRIVATE Eigen3::Eigen yaml-cpp jointnet_warnings)
 
 # The `jointnet` command: one executable, one subcommand per file in cli/.
 add_executable(jointnet
@@ -11,9 +11,11 @@ add_executable(jointnet
   cli/model_command.cpp
   cli/simulate_command.cpp
   cli/design_command.cpp
+  cli/run_command.cpp
+  cli/node_commands.cpp
 )
 target_include_directories(jointnet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-target_link_libraries(jointnet PRIVATE jointnet::plant jointnet::designer jointnet::deploy CLI11::CLI11
+target_link_libraries(jointnet PRIVATE jointnet::plant jointnet::designer jointnet::deploy jointnet::dds CLI11::CLI11
                                        nlohmann_json::nlohmann_json jointnet_warnings)
 target_compile_definitions(jointnet PRIVATE JOINTNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 install(TARGETS jointnet RUNTIME DESTINATION bin)

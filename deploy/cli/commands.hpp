@@ -15,5 +15,8 @@ std::string default_robot_path();
 void add_model_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
 void add_design_command(CLI::App& app);
+void add_run_command(CLI::App& app);
+/// `jointnet agent|plant|designer ...`: run the node executables (same flags), for multi-host use.
+void add_node_commands(CLI::App& app);
 
 }  // namespace jointnet::cli

@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
   jointnet::cli::add_model_command(app);
   jointnet::cli::add_simulate_command(app);
   jointnet::cli::add_design_command(app);
+  jointnet::cli::add_run_command(app);
+  jointnet::cli::add_node_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -89,8 +89,8 @@ Experiment make_experiment(const std::string& name, int n, double T, double dura
     throw std::invalid_argument("make_experiment: --duration must be > " +
                                 std::to_string(kSettleS + 0.5) + " s");
   }
-  const double step_len = duration_s > 0.0 ? duration_s : 5.0;
-  const double sine_len = duration_s > 0.0 ? duration_s : 6.0;
+  const double step_len = duration_s > 0.0 ? duration_s : kSettleS + 4.0;
+  const double sine_len = duration_s > 0.0 ? duration_s : kSettleS + 5.0;
   Experiment e;
   e.name = name;
   e.period_s = T;

@@ -21,10 +21,19 @@ StepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>
       std::lower_bound(t.begin(), t.end(), t_step) - t.begin());
   const std::size_t n = t.size();
   if (n < first + 10) throw std::invalid_argument("step_metrics: fewer than 10 samples after the step");
-  const double final_value = y0 + step;
-  // Normalized response: 0 before, 1 at the target.
-  const auto s = [&](std::size_t k) { return (y[k] - y0) / step; };
+  // Final value: the mean of the last 10 % of the window.
+  const std::size_t tail = std::max<std::size_t>(1, (n - first) / 10);
+  double yf = 0.0;
+  for (std::size_t k = n - tail; k < n; ++k) yf += y[k];
+  yf /= static_cast<double>(tail);
+  const double change = yf - y0;
+  if (change == 0.0 || !std::isfinite(change)) {
+    throw std::invalid_argument("step_metrics: the output did not move (final value = initial value)");
+  }
+  const auto s = [&](std::size_t k) { return (y[k] - y0) / change; };  // 0 before, 1 at the end
   StepMetrics m;
+  m.final_value_rad = yf;
+  m.steady_state_error_rad = y0 + step - yf;
   double t10 = -1, t90 = -1, peak = -1e300;
   for (std::size_t k = first; k < n; ++k) {
     const double v = s(k);
@@ -35,7 +44,7 @@ StepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>
   }
   m.rise_time_s = (t10 >= 0 && t90 >= 0) ? t90 - t10 : std::nan("");
   m.overshoot_pct = std::max(0.0, (peak - 1.0) * 100.0);
-  // Settling: the last time the response is outside the ±2 % band.
+  // Settling: the last time the response is outside the ±2 % band around y_f.
   std::size_t last_out = first;
   bool ever_out = false;
   for (std::size_t k = first; k < n; ++k) {
@@ -44,15 +53,10 @@ StepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>
       ever_out = true;
     }
   }
-  m.settled = std::abs(s(n - 1) - 1.0) <= 0.02;
+  m.settled = !ever_out || last_out < n - tail;
   m.settling_time_s = !m.settled ? std::nan("")
                       : ever_out ? t[std::min(last_out + 1, n - 1)] - t_step
                                  : 0.0;
-  const std::size_t tail = std::max<std::size_t>(1, (n - first) / 10);
-  double mean = 0.0;
-  for (std::size_t k = n - tail; k < n; ++k) mean += y[k];
-  mean /= static_cast<double>(tail);
-  m.steady_state_error_rad = final_value - mean;
   return m;
 }
 

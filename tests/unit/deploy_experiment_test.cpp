@@ -17,17 +17,18 @@ using ::testing::HasSubstr;
 TEST(PaperExperiment, StepsEachJointInTurnThenSines) {
   const auto e = make_experiment("paper", 4, 1e-3);
   ASSERT_EQ(e.phases.size(), 5u);
-  EXPECT_DOUBLE_EQ(e.duration_s(), 4 * 5.0 + 6.0);
+  EXPECT_DOUBLE_EQ(e.duration_s(), 4 * (kSettleS + 4.0) + kSettleS + 5.0);
   for (int j = 1; j <= 4; ++j) {
     const auto& p = e.phases[static_cast<std::size_t>(j - 1)];
     EXPECT_EQ(p.name, "step_j" + std::to_string(j));
-    EXPECT_EQ(p.ticks(1e-3), 5000u);
+    EXPECT_EQ(p.ticks(1e-3), static_cast<std::uint64_t>((kSettleS + 4.0) * 1000));
     ASSERT_EQ(p.references.size(), 4u);
     // Only joint j steps, 10 degrees, after the settle time; the others hold home.
     for (int i = 1; i <= 4; ++i) {
       const auto& r = p.references[static_cast<std::size_t>(i - 1)];
-      EXPECT_DOUBLE_EQ(agents::reference_at(r, 999), 0.0);
-      EXPECT_NEAR(agents::reference_at(r, 1000), i == j ? kPaperAmplitudeRad : 0.0, 1e-15);
+      const auto k0 = static_cast<std::uint64_t>(kSettleS * 1000);
+      EXPECT_DOUBLE_EQ(agents::reference_at(r, k0 - 1), 0.0);
+      EXPECT_NEAR(agents::reference_at(r, k0), i == j ? kPaperAmplitudeRad : 0.0, 1e-15);
     }
     ASSERT_EQ(p.windows.size(), 1u);
     EXPECT_EQ(p.windows[0].joint, j);
@@ -35,25 +36,26 @@ TEST(PaperExperiment, StepsEachJointInTurnThenSines) {
   }
   // Sines: joint 1 sin, joint 2 10 deg (1 - cos), both continuous at their start.
   const auto& s = e.phases[4];
-  EXPECT_NEAR(agents::reference_at(s.references[0], 1000), 0.0, 1e-15);
-  EXPECT_NEAR(agents::reference_at(s.references[1], 1000), 0.0, 1e-15);
-  EXPECT_NEAR(agents::reference_at(s.references[0], 1250), kPaperAmplitudeRad, 1e-9);
-  EXPECT_NEAR(agents::reference_at(s.references[1], 1500), 2 * kPaperAmplitudeRad, 1e-9);
+  const auto k0 = static_cast<std::uint64_t>(kSettleS * 1000);
+  EXPECT_NEAR(agents::reference_at(s.references[0], k0), 0.0, 1e-15);
+  EXPECT_NEAR(agents::reference_at(s.references[1], k0), 0.0, 1e-15);
+  EXPECT_NEAR(agents::reference_at(s.references[0], k0 + 250), kPaperAmplitudeRad, 1e-9);
+  EXPECT_NEAR(agents::reference_at(s.references[1], k0 + 500), 2 * kPaperAmplitudeRad, 1e-9);
   ASSERT_EQ(s.windows.size(), 4u);
   EXPECT_EQ(s.windows[1].label, "cosine");
   EXPECT_EQ(s.windows[2].label, "sine");
 }
 
 TEST(BuiltinExperiments, StepAndSine) {
-  const auto s = make_experiment("step", 2, 1e-3, 2.0, 0.01745);
+  const auto s = make_experiment("step", 2, 1e-3, 4.0, 0.01745);
   ASSERT_EQ(s.phases.size(), 1u);
-  EXPECT_DOUBLE_EQ(s.duration_s(), 2.0);
-  EXPECT_NEAR(agents::reference_at(s.phases[0].references[1], 1600), 0.01745, 1e-15);
+  EXPECT_DOUBLE_EQ(s.duration_s(), 4.0);
+  EXPECT_NEAR(agents::reference_at(s.phases[0].references[1], 3600), 0.01745, 1e-15);
   EXPECT_EQ(s.phases[0].windows.size(), 2u);
   const auto w = make_experiment("sine", 3, 1e-3);
   EXPECT_EQ(w.phases[0].windows.size(), 3u);
   EXPECT_THROW(make_experiment("bogus", 4, 1e-3), std::invalid_argument);
-  EXPECT_THROW(make_experiment("step", 4, 1e-3, 0.2), std::invalid_argument);
+  EXPECT_THROW(make_experiment("step", 4, 1e-3, 2.2), std::invalid_argument);
   EXPECT_THROW(make_experiment("step", 4, 1e-3, 0.0, std::nan("")), std::invalid_argument);
 }
 

@@ -50,7 +50,7 @@ TEST(StepMetrics, FirstOrderResponse) {
   EXPECT_NEAR(m.rise_time_s, tau * std::log(9.0), 2 * dt);
   EXPECT_NEAR(m.settling_time_s, tau * std::log(50.0), 2 * dt);
   EXPECT_TRUE(m.settled);
-  EXPECT_DOUBLE_EQ(m.overshoot_pct, 0.0);
+  EXPECT_NEAR(m.overshoot_pct, 0.0, 1e-6);
   EXPECT_NEAR(m.steady_state_error_rad, 0.0, 1e-6);
   EXPECT_NEAR(m.max_abs_u_v, 3.0, 2e-3);  // the first sample is up to dt after the step
 }
@@ -76,16 +76,33 @@ TEST(StepMetrics, SecondOrderOvershoot) {
 }
 
 TEST(StepMetrics, NotSettledIsReported) {
+  // A step to 1 with an undamped 2 Hz ripple of 10 %: never inside the 2 % band for long.
   std::vector<double> t, y, u;
-  for (int k = 0; k < 100; ++k) {
-    t.push_back(k * 0.01);
-    y.push_back(0.5);  // never gets to 1
+  for (int k = 0; k < 1000; ++k) {
+    t.push_back(k * 0.001);
+    y.push_back(1.0 + 0.1 * std::sin(2 * kPi * 2.0 * k * 0.001));
     u.push_back(0.0);
   }
   const auto m = step_metrics(t, y, u, 0.0, 0.0, 1.0);
   EXPECT_FALSE(m.settled);
   EXPECT_TRUE(std::isnan(m.settling_time_s));
-  EXPECT_NEAR(m.steady_state_error_rad, 0.5, 1e-12);
+}
+
+TEST(StepMetrics, SteadyStateErrorIsReferenceMinusFinalValue) {
+  // Settles at 0.8 of a unit step (like a link off its motor by the spring deflection).
+  std::vector<double> t, y, u;
+  for (int k = 0; k < 5000; ++k) {
+    t.push_back(k * 0.001);
+    y.push_back(0.8 * (1 - std::exp(-k * 0.001 / 0.1)));
+    u.push_back(1.0);
+  }
+  const auto m = step_metrics(t, y, u, 0.0, 0.0, 1.0);
+  EXPECT_TRUE(m.settled);
+  EXPECT_NEAR(m.final_value_rad, 0.8, 1e-9);
+  EXPECT_NEAR(m.steady_state_error_rad, 0.2, 1e-9);
+  EXPECT_NEAR(m.rise_time_s, 0.1 * std::log(9.0), 2e-3);
+  EXPECT_THROW(step_metrics(t, std::vector<double>(t.size(), 0.0), u, 0.0, 0.0, 1.0),
+               std::invalid_argument);
 }
 
 TEST(SineMetrics, KnownGainAndPhase) {

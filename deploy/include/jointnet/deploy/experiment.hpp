@@ -21,7 +21,7 @@ namespace jointnet::deploy {
 inline constexpr double kPaperAmplitudeRad = 0.174533;
 /// Every built-in phase holds home for this long first: the agents start with z = 0 while the
 /// plant starts at the gravity equilibrium, so the integrators first build the holding voltage.
-inline constexpr double kSettleS = 1.0;
+inline constexpr double kSettleS = 2.0;
 
 /// A stretch of a phase whose figures go into the summary (times from the phase's start).
 struct AnalysisWindow {

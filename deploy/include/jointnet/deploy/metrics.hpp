@@ -7,19 +7,24 @@
 
 namespace jointnet::deploy {
 
-/// Step-response figures of one joint (paper Figs. 3-6).
+/// Step-response figures of one joint (paper Figs. 3-6), classical definitions relative to the
+/// response's own final value y_f (the mean of the last 10 % of the window): with the paper's
+/// integrator on the motor position the link settles off the reference by the spring deflection,
+/// which the steady-state error reports.
 struct StepMetrics {
-  double rise_time_s = 0.0;            ///< 10 % → 90 % of the step
-  double overshoot_pct = 0.0;          ///< max excursion past the final value, % of the step
-  double settling_time_s = 0.0;        ///< from the step until y stays within ±2 % of the step
-  bool settled = false;                ///< y is inside the 2 % band at the end of the window
-  double steady_state_error_rad = 0.0; ///< r − mean(y) over the last 10 % of the window
+  double rise_time_s = 0.0;            ///< 10 % → 90 % of y_f − y0
+  double overshoot_pct = 0.0;          ///< max excursion past y_f, % of |y_f − y0|
+  double settling_time_s = 0.0;        ///< from the step until y stays within ±2 % of |y_f − y0| of y_f
+  bool settled = false;                ///< y is in that band over the last 10 % of the window
+  double final_value_rad = 0.0;        ///< y_f
+  double steady_state_error_rad = 0.0; ///< (y0 + step) − y_f: the reference minus where y ended
   double max_abs_u_v = 0.0;            ///< max |u| over the window
 };
 
-/// Computes StepMetrics over samples [t_step, end] of t (s), reference r, output y (rad), input u
-/// (V); y0 is the value before the step and `step` the step size (rad, ≠ 0). All vectors have the
-/// same length; throws std::invalid_argument otherwise or when the window has < 10 samples.
+/// Computes StepMetrics over the samples with t >= t_step of t (s), output y (rad) and input u
+/// (V); y0 is the value before the step and `step` the reference's step size (rad, ≠ 0). All
+/// vectors have the same length; throws std::invalid_argument otherwise, when the window has < 10
+/// samples, or when y does not move at all (y_f = y0).
 StepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>& y,
                          const std::vector<double>& u, double t_step, double y0, double step);
 
