@@ -21,12 +21,12 @@ int main(int argc, char** argv) {
   app.add_option("--test-delay-us", o.test_delay_us,
                  "test hook: busy-wait this long after each state is received (us)")
       ->check(CLI::Range(0, 1000000));
-  bool no_filter = false;
+  bool no_filter = false;  // kept so that existing launch lines still parse
   app.add_flag("--no-content-filter", no_filter,
-               "test hook: subscribe without the joint_id filter and drop other joints in code");
+               "no effect (kept for compatibility): the agent reads its joint's own topics, "
+               "no content filter, and drops samples of other joints in code");
   app.add_flag("--quiet", o.quiet, "log only errors");
   CLI11_PARSE(app, argc, argv);
-  o.content_filter = !no_filter;
   try {
     jointnet::dds::Notifier wake;
     jointnet::dds::ShutdownSignal shutdown(wake);  // before any DDS thread exists

@@ -1,5 +1,8 @@
 // The agent node. Listeners (in jointnet::dds::Reader) only copy samples into value types and
-// wake `wake`; this thread validates, steps the controller and publishes.
+// wake `wake`; this thread validates, steps the controller and publishes. Every reader but the
+// gains commit's is on this joint's own topics (jointnet/j<i>/...), so no other joint's data
+// reaches the agent unless someone writes it on this joint's topic: such samples are dropped and
+// counted (foreign_samples_dropped).
 #include "agent_node.hpp"
 
 #include <cstdarg>
@@ -28,20 +31,19 @@ class Agent {
         wake_(wake),
         participant_({"jointnet-agent-" + std::to_string(o.joint), dds::resolve_domain(o.domain),
                       o.qos_file, o.profile}),
-        filter_(o.content_filter ? std::optional(dds::joint_filter(o.joint)) : std::nullopt),
-        states_(participant_, &wake, filter_),
-        gains_(participant_, &wake, filter_),
-        references_(participant_, &wake, filter_),
+        states_(participant_, dds::JointTopic{o.joint}, &wake),
+        gains_(participant_, dds::JointTopic{o.joint}, &wake),
+        references_(participant_, dds::JointTopic{o.joint}, &wake),
         commits_(participant_, &wake),
-        commands_(participant_),
-        status_(participant_),
+        commands_(participant_, dds::JointTopic{o.joint}),
+        status_(participant_, dds::JointTopic{o.joint}),
         controller_(o.joint) {
-    const std::string f = filter_ ? "'" + filter_->expression + "' [" + filter_->parameters[0] + "]"
-                                  : std::string("none (foreign samples dropped in code)");
-    log("started: domain %d, profile %s, QoS %s; subscribes to %s, %s, %s with filter %s, and %s",
+    log("started: domain %d, profile %s, QoS %s; subscribes to %s, %s, %s and %s; publishes %s, %s",
         participant_.domain(), participant_.profile().c_str(),
-        participant_.qos_file().string().c_str(), dds::StateTopic::kName, dds::GainsTopic::kName,
-        dds::ReferenceTopic::kName, f.c_str(), dds::GainsCommitTopic::kName);
+        participant_.qos_file().string().c_str(), states_.topic_name().c_str(),
+        gains_.topic_name().c_str(), references_.topic_name().c_str(),
+        commits_.topic_name().c_str(), commands_.topic_name().c_str(),
+        status_.topic_name().c_str());
   }
 
   int run(const dds::ShutdownSignal& shutdown) {
@@ -95,7 +97,7 @@ class Agent {
     dds::Received<dds::GainsSample> s;
     while (gains_.take(s)) {
       const dds::GainsSample& g = s.value;
-      if (g.joint_id != o_.joint) foreign(dds::GainsTopic::kName, g.joint_id);
+      if (g.joint_id != o_.joint) foreign(gains_.topic_name().c_str(), g.joint_id);
       GainsInput in{g.joint_id, g.version, g.k, g.feedforward, g.voltage_limit_v,
                     g.integrate_link_position};
       GainsCheck check = check_gains(in, o_.joint);
@@ -139,7 +141,7 @@ class Agent {
     while (references_.take(s)) {
       const auto& v = s.value;
       if (v.joint_id != o_.joint) {
-        foreign(dds::ReferenceTopic::kName, v.joint_id);
+        foreign(references_.topic_name().c_str(), v.joint_id);
         continue;
       }
       if (have_reference_ && v.version <= controller_.reference().version) continue;  // stale
@@ -163,7 +165,7 @@ class Agent {
     while (states_.take(s)) {
       const dds::StateSample& x = s.value;
       if (x.joint_id != o_.joint) {
-        foreign(dds::StateTopic::kName, x.joint_id);
+        foreign(states_.topic_name().c_str(), x.joint_id);
         continue;
       }
       ++status_value_.states_received;
@@ -219,7 +221,6 @@ class Agent {
   AgentOptions o_;
   dds::Notifier& wake_;
   dds::Participant participant_;
-  std::optional<dds::ContentFilter> filter_;
   dds::Reader<dds::StateTopic> states_;
   dds::Reader<dds::GainsTopic> gains_;
   dds::Reader<dds::ReferenceTopic> references_;

@@ -16,7 +16,6 @@ struct AgentOptions {
   std::string profile = dds::kDefaultParticipantProfile;
   int status_period_ms = 100;      // periodic AgentStatus (also sent on every change)
   int test_delay_us = 0;           // test hook: extra busy compute time per tick
-  bool content_filter = true;      // false: subscribe to every joint, drop others in code
   bool quiet = false;              // no per-event log lines (errors are still logged)
 };
 

@@ -83,10 +83,6 @@ std::uint64_t Notifier::wait_until(std::uint64_t seen,
   return generation_;
 }
 
-ContentFilter joint_filter(std::uint16_t joint_id) {
-  return {"joint_id = %0", {std::to_string(joint_id)}};
-}
-
 Participant::Participant(const ParticipantOptions& options)
     : domain_(options.domain), qos_file_(find_qos_file(options.qos_file)),
       profile_(options.profile.empty() ? kDefaultParticipantProfile : options.profile) {
@@ -120,43 +116,31 @@ Participant::~Participant() {
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
-fdds::Topic* Participant::topic_impl(const char* name, fdds::TopicDataType* (*make)()) {
+fdds::Topic* Participant::topic_impl(const std::string& name, fdds::TopicDataType* (*make)()) {
   std::lock_guard lock(mutex_);
   if (auto it = topics_.find(name); it != topics_.end()) return it->second;
   fdds::TypeSupport type(make());
-  // Announce no TypeObject/TypeInformation in discovery. Otherwise Fast DDS 2.9 rebuilds every
-  // remote endpoint's COMPLETE TypeObject into a DynamicType on its receive threads
-  // (PDP::check_and_notify_type_discovery), concurrently, and TypeObjectFactory crashes
-  // (SIGSEGV in DynamicType::get_all_members, seen in jointnet-plant). Content filters evaluate
-  // with the locally registered TypeObject and keep working.
-  type->auto_fill_type_object(false);
-  type->auto_fill_type_information(false);
-  if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK)
-    throw std::runtime_error(std::string("could not register the DDS type of topic ") + name);
-  fdds::Topic* topic =
-      participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  if (topic == nullptr) throw std::runtime_error(std::string("could not create DDS topic ") + name);
+  const std::string type_name = type.get_type_name();
+  if (types_.find(type_name) == types_.end()) {  // one registration per type, many topics
+    // Announce no TypeObject/TypeInformation in discovery. Otherwise Fast DDS 2.9 rebuilds every
+    // remote endpoint's COMPLETE TypeObject into a DynamicType on its receive threads
+    // (PDP::check_and_notify_type_discovery), concurrently, and TypeObjectFactory crashes
+    // (SIGSEGV in DynamicType::get_all_members, seen in jointnet-plant). Nothing needs them:
+    // per-joint topics replaced the content filters that evaluated on the TypeObject.
+    type->auto_fill_type_object(false);
+    type->auto_fill_type_information(false);
+    if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK)
+      throw std::runtime_error("could not register the DDS type " + type_name + " of topic " + name);
+    types_.emplace(type_name, type);
+  }
+  fdds::Topic* topic = participant_->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  if (topic == nullptr) throw std::runtime_error("could not create DDS topic " + name);
   topics_.emplace(name, topic);
   return topic;
 }
 
-fdds::ContentFilteredTopic* Participant::filtered_topic(fdds::Topic* related,
-                                                        const ContentFilter& filter) {
-  std::lock_guard lock(mutex_);
-  std::string name = related->get_name() + "|" + filter.expression;
-  for (const auto& p : filter.parameters) name += "|" + p;
-  if (auto it = filtered_.find(name); it != filtered_.end()) return it->second;
-  fdds::ContentFilteredTopic* cft = participant_->create_contentfilteredtopic(
-      name, related, filter.expression, filter.parameters);
-  if (cft == nullptr)
-    throw std::runtime_error("could not create the content filter '" + filter.expression +
-                             "' on topic " + related->get_name());
-  filtered_.emplace(name, cft);
-  return cft;
-}
-
 namespace detail {
-void throw_entity_error(const char* what, const char* topic, const std::string& profile,
+void throw_entity_error(const char* what, const std::string& topic, const std::string& profile,
                         const Participant& participant) {
   std::ostringstream os;
   os << "could not create the " << what << " of topic " << topic << " with profile '" << profile

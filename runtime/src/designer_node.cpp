@@ -67,8 +67,8 @@ int run_designer_node(const DesignerNodeOptions& o, dds::Notifier& wake,
 
   dds::Participant participant(
       {"jointnet-designer", dds::resolve_domain(o.domain), o.qos_file, o.profile});
-  dds::Writer<dds::GainsTopic> writer(participant);
-  dds::Reader<dds::StatusTopic> status(participant, &wake);
+  dds::JointWriters<dds::GainsTopic> writer(participant, n);  // jointnet/j<i>/gains
+  dds::JointReaders<dds::StatusTopic> status(participant, n, &wake);  // jointnet/j<i>/status
   for (int i = 0; i < n; ++i) {
     const designer::JointGains& j = set.joints[static_cast<std::size_t>(i)];
     dds::GainsSample s;
@@ -97,9 +97,10 @@ int run_designer_node(const DesignerNodeOptions& o, dds::Notifier& wake,
   dds::Received<dds::StatusSample> st;
   while (!shutdown.requested()) {
     const std::uint64_t seen = wake.generation();
-    while (status.take(st)) {
+    std::uint16_t topic_joint = 0;
+    while (status.take(st, &topic_joint)) {
       const int i = st.value.joint_id - 1;
-      if (i < 0 || i >= n) continue;
+      if (st.value.joint_id != topic_joint) continue;  // not that joint's own status
       const bool active = st.value.active_version == o.version;
       if (active && !acked[static_cast<std::size_t>(i)]) {
         acked[static_cast<std::size_t>(i)] = true;

@@ -64,10 +64,9 @@ class PlantNode {
         model_(plant::RobotModel::load(o.robot)),
         n_(model_.num_joints()),
         participant_({"jointnet-plant", dds::resolve_domain(o.domain), o.qos_file, o.profile}),
-        states_(participant_),
-        commands_(participant_, &wake, std::nullopt, dds::CommandTopic::kReaderProfile,
-                  static_cast<std::size_t>(64 * model_.num_joints())),
-        status_(participant_, &wake, std::nullopt, dds::StatusTopic::kReaderProfile, 64),
+        states_(participant_, n_),
+        commands_(participant_, n_, &wake, dds::CommandTopic::kReaderProfile, 64),
+        status_(participant_, n_, &wake, dds::StatusTopic::kReaderProfile, 16),
         stepper_(model_, PlantOptions{o.ideal_sensors, {}, {}}),
         sample_(stepper_),
         u_(Eigen::VectorXd::Zero(model_.num_joints())),
@@ -86,6 +85,7 @@ class PlantNode {
     trace_.allocate(n_, T, static_cast<std::size_t>(ticks_), o.mode == PlantMode::kRealtime);
     physics_ns_.assign(static_cast<std::size_t>(ticks_), 0);
     publish_ns_.assign(static_cast<std::size_t>(ticks_), 0);
+    if (o.mode == PlantMode::kLockstep) tick_ns_.assign(static_cast<std::size_t>(ticks_), 0);
     log("started: robot %s (%d joints, T = %g s), mode %s, %llu ticks, domain %d, profile %s, "
         "QoS %s",
         model_.name().c_str(), n_, T, o.mode == PlantMode::kLockstep ? "lockstep" : "realtime",
@@ -132,9 +132,11 @@ class PlantNode {
 
   void drain_status() {
     dds::Received<dds::StatusSample> s;
-    while (status_.take(s)) {
+    std::uint16_t topic_joint = 0;
+    while (status_.take(s, &topic_joint)) {
       const int i = s.value.joint_id - 1;
-      if (i >= 0 && i < n_) gains_version_[static_cast<std::size_t>(i)] = s.value.active_version;
+      if (s.value.joint_id == topic_joint)
+        gains_version_[static_cast<std::size_t>(i)] = s.value.active_version;
     }
   }
 
@@ -147,9 +149,12 @@ class PlantNode {
       drain_status();
       bool gains_ok = true;
       for (auto v : gains_version_) gains_ok = gains_ok && v > 0;
-      if (states_.matched() >= n_ && commands_.matched() >= n_ && (!o_.require_gains || gains_ok)) {
-        info("%d state readers and %d command writers matched%s; running", states_.matched(),
-             commands_.matched(), o_.require_gains ? ", every joint has active gains" : "");
+      if (states_.joints_matched() >= n_ && commands_.joints_matched() >= n_ &&
+          (!o_.require_gains || gains_ok)) {
+        info("every joint's state topic has a reader and its command topic a writer (%d state "
+             "readers, %d command writers)%s; running",
+             states_.matched(), commands_.matched(),
+             o_.require_gains ? ", every joint has active gains" : "");
         return kExitOk;
       }
       if (shutdown.requested()) return kExitInterrupted;
@@ -160,7 +165,7 @@ class PlantNode {
             no_gains += (no_gains.empty() ? "" : ", ") + std::to_string(i + 1);
         log("error: after %d ms only %d of %d state readers and %d of %d command writers are "
             "matched%s%s (are the %d jointnet-agent processes running on domain %d?)",
-            o_.discovery_timeout_ms, states_.matched(), n_, commands_.matched(), n_,
+            o_.discovery_timeout_ms, states_.joints_matched(), n_, commands_.joints_matched(), n_,
             o_.require_gains && !gains_ok ? "; no active gains reported by joints " : "",
             o_.require_gains && !gains_ok ? no_gains.c_str() : "", n_, participant_.domain());
         return kExitDiscovery;
@@ -210,13 +215,13 @@ class PlantNode {
     }
   }
 
-  /// Joint index of a command, or -1 (logged) if it names no joint of this robot.
-  int joint_index(const dds::CommandSample& c) {
-    const int i = c.joint_id - 1;
-    if (i >= 0 && i < n_) return i;
+  /// Joint index of a command taken from joint `topic_joint`'s command topic, or -1 (counted,
+  /// logged on the 1st, 2nd, 4th, ...) if it names another joint.
+  int joint_index(const dds::CommandSample& c, std::uint16_t topic_joint) {
+    if (c.joint_id == topic_joint) return c.joint_id - 1;
     if (++foreign_ == 1 || (foreign_ & (foreign_ - 1)) == 0)
-      log("warning: ignored a command for joint %u (this robot has joints 1..%d); %llu so far",
-          c.joint_id, n_, static_cast<unsigned long long>(foreign_));
+      log("warning: ignored a command for joint %u on the command topic of joint %u; %llu so far",
+          c.joint_id, topic_joint, static_cast<unsigned long long>(foreign_));
     return -1;
   }
 
@@ -240,15 +245,17 @@ class PlantNode {
     const double T = stepper_.period_s();
     const auto timeout = std::chrono::milliseconds(o_.lockstep_timeout_ms);
     dds::Received<dds::CommandSample> c;
+    std::uint16_t topic_joint = 0;
     for (std::uint64_t k = 0; k < ticks_; ++k) {
+      const std::int64_t tick_start = dds::monotonic_ns();
       publish_states(k);
       std::fill(got_.begin(), got_.end(), false);
       int pending = n_;
       const auto deadline = Clock::now() + timeout;
       while (pending > 0) {
         const std::uint64_t seen = wake_.generation();
-        while (commands_.take(c)) {
-          const int i = joint_index(c.value);
+        while (commands_.take(c, &topic_joint)) {
+          const int i = joint_index(c.value, topic_joint);
           if (i < 0) continue;
           if (c.value.tick != k || got_[static_cast<std::size_t>(i)]) {
             ++stale_;
@@ -270,6 +277,7 @@ class PlantNode {
         wake_.wait_until(seen, deadline);
       }
       if (!advance(T, k)) return kExitSolver;
+      tick_ns_[k] = dds::monotonic_ns() - tick_start;
       ticks_done_ = k + 1;
     }
     return kExitOk;
@@ -282,6 +290,7 @@ class PlantNode {
     const std::int64_t start_ns = dds::monotonic_ns() + 2 * period_ns;
     std::int64_t last_command_ns = start_ns;
     dds::Received<dds::CommandSample> c;
+    std::uint16_t topic_joint = 0;
     for (std::uint64_t k = 0; k < ticks_; ++k) {
       const std::int64_t tick_start = start_ns + static_cast<std::int64_t>(k) * period_ns;
       const std::int64_t tick_end = tick_start + period_ns;
@@ -296,8 +305,8 @@ class PlantNode {
       sample_.begin();
       for (;;) {
         const std::uint64_t seen = wake_.generation();
-        while (commands_.take(c)) {
-          const int i = joint_index(c.value);
+        while (commands_.take(c, &topic_joint)) {
+          const int i = joint_index(c.value, topic_joint);
           if (i < 0) continue;
           const auto iz = static_cast<std::size_t>(i);
           last_command_ns = std::max(last_command_ns, c.receive_ns);
@@ -400,6 +409,12 @@ class PlantNode {
       publish.push_back(static_cast<double>(publish_ns_[k]) * 1e-3);
     }
     j["physics_per_tick_us"] = percentiles_us(physics);
+    if (o_.mode == PlantMode::kLockstep) {
+      std::vector<double> tick;
+      for (std::size_t k = 0; k < ticks_done_; ++k)
+        tick.push_back(static_cast<double>(tick_ns_[k]) * 1e-3);
+      j["tick_wall_us"] = percentiles_us(tick);
+    }
     j["measure_publish_per_tick_us"] = percentiles_us(publish);
     const auto s = stepper_.simulator().stats();
     j["cvode"] = {{"steps", s.steps}, {"rhs_evals", s.rhs_evals}, {"reinits", s.reinits}};
@@ -420,9 +435,9 @@ class PlantNode {
   plant::RobotModel model_;
   int n_;
   dds::Participant participant_;
-  dds::Writer<dds::StateTopic> states_;
-  dds::Reader<dds::CommandTopic> commands_;
-  dds::Reader<dds::StatusTopic> status_;
+  dds::JointWriters<dds::StateTopic> states_;     // one per joint: jointnet/j<i>/state
+  dds::JointReaders<dds::CommandTopic> commands_;  // jointnet/j<i>/command
+  dds::JointReaders<dds::StatusTopic> status_;     // jointnet/j<i>/status
   PlantStepper stepper_;
   SampleIntegrator sample_;  // realtime: splits each sample at the command arrivals
   Eigen::VectorXd u_;
@@ -441,6 +456,7 @@ class PlantNode {
   std::int64_t max_start_lateness_ns_ = 0;
   bool zero_hold_ = false;
   std::vector<std::int64_t> physics_ns_;  // per tick: time in CVODE (ns)
+  std::vector<std::int64_t> tick_ns_;     // lockstep, per tick: wall time of the whole tick (ns)
   std::vector<std::int64_t> publish_ns_;  // per tick: measure + publish the n states (ns)
   Clock::time_point run_start_{};
   double wall_s_ = 0.0;

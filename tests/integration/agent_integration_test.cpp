@@ -106,12 +106,13 @@ class AgentProcess {
   std::string log_;
 };
 
-/// The test's own participant: plant + designer + status monitor.
+/// The test's own participant: plant + designer + status monitor, on the per-joint topics of
+/// joints 1 and 2 (jointnet/j<i>/...).
 struct Harness {
   explicit Harness(int domain)
       : participant({"jointnet-test-harness", domain, "", dds::kDefaultParticipantProfile}),
-        states(participant), gains(participant), references(participant),
-        commands(participant, &wake), status(participant, &wake) {}
+        states(participant, 2), gains(participant, 2), references(participant, 2),
+        commands(participant, 2, &wake), status(participant, 2, &wake) {}
   ~Harness() = default;
 
   /// Waits for a status of `joint` that satisfies `pred`.
@@ -153,11 +154,11 @@ struct Harness {
 
   dds::Notifier wake;
   dds::Participant participant;
-  dds::Writer<dds::StateTopic> states;
-  dds::Writer<dds::GainsTopic> gains;
-  dds::Writer<dds::ReferenceTopic> references;
-  dds::Reader<dds::CommandTopic> commands;
-  dds::Reader<dds::StatusTopic> status;
+  dds::JointWriters<dds::StateTopic> states;
+  dds::JointWriters<dds::GainsTopic> gains;
+  dds::JointWriters<dds::ReferenceTopic> references;
+  dds::JointReaders<dds::CommandTopic> commands;
+  dds::JointReaders<dds::StatusTopic> status;
   std::map<std::pair<std::uint16_t, std::uint64_t>, dds::CommandSample> got;
   std::map<std::uint16_t, dds::StatusSample> last_status;
   int statuses_seen = 0;
@@ -185,8 +186,10 @@ TEST_F(AgentIntegration, LockstepCommandsEqualInProcessController) {
   AgentProcess a1(1, kDomain), a2(2, kDomain);
   ASSERT_TRUE(a1.started() && a2.started());
   Harness h(kDomain);
-  ASSERT_TRUE(h.states.wait_for_matched(2, 20s)) << a1.log() << a2.log();
-  ASSERT_TRUE(h.commands.wait_for_matched(2, 20s));
+  for (std::uint16_t j : {1, 2}) {
+    ASSERT_TRUE(h.states.at(j).wait_for_matched(1, 20s)) << a1.log() << a2.log();
+    ASSERT_TRUE(h.commands.at(j).wait_for_matched(1, 20s));
+  }
 
   // Designer: gains and references (TRANSIENT_LOCAL, so they reach the agents whenever matched).
   ASSERT_TRUE(h.gains.write(gains_for(1, 1)));
@@ -200,8 +203,9 @@ TEST_F(AgentIntegration, LockstepCommandsEqualInProcessController) {
                               20s))
         << "joint " << j << (j == 1 ? a1.log() : a2.log());
   // The references come from another writer: wait until both are acknowledged by the agents.
-  ASSERT_TRUE(h.references.native().wait_for_acknowledgments(eprosima::fastrtps::Duration_t(20, 0)) ==
-              ReturnCode_t::RETCODE_OK);
+  for (std::uint16_t j : {1, 2})
+    ASSERT_TRUE(h.references.at(j).native().wait_for_acknowledgments(
+                    eprosima::fastrtps::Duration_t(20, 0)) == ReturnCode_t::RETCODE_OK);
 
   // The in-process twin.
   std::array<agents::JointController, 2> twin{agents::JointController(1),
@@ -259,27 +263,29 @@ TEST_F(AgentIntegration, LockstepCommandsEqualInProcessController) {
   EXPECT_NE(a1.log().find("stopping on signal 15"), std::string::npos) << a1.log();
 }
 
-// Foreign samples and bad gains. The agent runs without the DDS content filter so that the
-// in-code check is what is tested (with the filter they never even reach it; see the next test).
+// Foreign samples and bad gains, injected by the test on joint 1's own topics (the only place
+// an agent of joint 1 can see them: it has no reader on any other joint's topic, see the next
+// test). The old `--no-content-filter` flag is still accepted and changes nothing.
 TEST_F(AgentIntegration, IgnoresOtherJointsAndRejectsBadGains) {
   constexpr int kDomain = 172;
   AgentProcess a1(1, kDomain, {"--no-content-filter"});
   ASSERT_TRUE(a1.started());
   Harness h(kDomain);
-  ASSERT_TRUE(h.states.wait_for_matched(1, 20s)) << a1.log();
-  ASSERT_TRUE(h.gains.wait_for_matched(1, 20s)) << a1.log();
-  ASSERT_TRUE(h.status.wait_for_matched(1, 20s)) << a1.log();
+  ASSERT_TRUE(h.states.at(1).wait_for_matched(1, 20s)) << a1.log();
+  ASSERT_TRUE(h.gains.at(1).wait_for_matched(1, 20s)) << a1.log();
+  ASSERT_TRUE(h.status.at(1).wait_for_matched(1, 20s)) << a1.log();
   ASSERT_TRUE(h.gains.write(gains_for(1, 1)));
   ASSERT_TRUE(
       h.wait_status(1, [](const dds::StatusSample& s) { return s.active_version == 1; }, 20s))
       << a1.log() << " statuses seen: " << h.statuses_seen << " overflows " << h.status.overflows() << " gen " << h.wake.generation();
 
-  // An injected state of joint 2: no command for joint 2, counted as foreign.
+  // A state of joint 2 injected on joint 1's state topic: no command for joint 2, counted as
+  // foreign. (JointWriters would route it to joint 2's topic: write through joint 1's writer.)
   dds::StateSample foreign;
   foreign.joint_id = 2;
   foreign.tick = 0;
   foreign.theta = 0.5;
-  ASSERT_TRUE(h.states.write(foreign));
+  ASSERT_TRUE(h.states.at(1).write(foreign));
   ASSERT_TRUE(h.wait_status(
       1, [](const dds::StatusSample& s) { return s.foreign_samples_dropped >= 1; }, 10s));
 
@@ -296,7 +302,7 @@ TEST_F(AgentIntegration, IgnoresOtherJointsAndRejectsBadGains) {
       {four, "got 4 gains, expected exactly 5"}};
   std::uint64_t rejected = 0;
   for (const auto& [g, reason] : bad) {
-    ASSERT_TRUE(h.gains.write(g));
+    ASSERT_TRUE(h.gains.at(1).write(g));  // on joint 1's gains topic, whatever its joint_id
     ++rejected;
     dds::StatusSample st;
     ASSERT_TRUE(h.wait_status(
@@ -319,12 +325,13 @@ TEST_F(AgentIntegration, IgnoresOtherJointsAndRejectsBadGains) {
   EXPECT_EQ(a1.stop(), 0);
   const std::string log = a1.log();
   for (const auto& [g, reason] : bad) EXPECT_NE(log.find(reason), std::string::npos) << log;
-  EXPECT_NE(log.find("dropped a jointnet_state sample of joint 2"), std::string::npos) << log;
+  EXPECT_NE(log.find("dropped a jointnet/j1/state sample of joint 2"), std::string::npos) << log;
 }
 
-// What the agent subscribes to, as seen by DDS discovery from another participant: exactly the
-// state, gains and reference topics filtered on its own joint id, plus the (joint-less) commit
-// topic; it writes only its command and status.
+// What the agent subscribes to, as seen by DDS discovery from another participant: exactly its
+// own joint's state, gains and reference topics (no content filter), plus the (joint-less)
+// commit topic; it writes only its own joint's command and status topics. No other joint's data
+// can reach it: DDS delivers a topic's samples only to readers of that topic.
 class DiscoveryRecorder : public eprosima::fastdds::dds::DomainParticipantListener {
  public:
   void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
@@ -385,11 +392,9 @@ TEST_F(AgentIntegration, ReadersSubscribeOnlyToTheirOwnJoint) {
   ASSERT_TRUE(a3.started());
   std::set<std::string> readers, writers;
   ASSERT_TRUE(recorder.wait("jointnet-agent-3", 4, 2, readers, writers, 20s)) << a3.log();
-  EXPECT_EQ(readers, (std::set<std::string>{"jointnet_state joint_id = %0|3",
-                                            "jointnet_gains joint_id = %0|3",
-                                            "jointnet_reference joint_id = %0|3",
-                                            "jointnet_gains_commit "}));
-  EXPECT_EQ(writers, (std::set<std::string>{"jointnet_command", "jointnet_status"}));
+  EXPECT_EQ(readers, (std::set<std::string>{"jointnet/j3/state ", "jointnet/j3/gains ",
+                                            "jointnet/j3/reference ", "jointnet_gains_commit "}));
+  EXPECT_EQ(writers, (std::set<std::string>{"jointnet/j3/command", "jointnet/j3/status"}));
   EXPECT_EQ(a3.stop(), 0);
   observer.native().set_listener(nullptr);
 }

@@ -163,13 +163,13 @@ dds::ReferenceKind to_dds(agents::ReferenceKind k) {
 }
 
 /// The test's participant: publishes references and gains (as the launcher and designer would)
-/// and watches the agents' status.
+/// and watches the agents' status, on the per-joint topics of joints 1..joints.
 struct Harness {
-  explicit Harness(int domain)
+  explicit Harness(int domain, int joints = 4)
       : participant({"jointnet-runtime-test", domain, "", dds::kDefaultParticipantProfile}),
-        gains(participant),
-        references(participant),
-        status(participant, &wake) {}
+        gains(participant, joints),
+        references(participant, joints),
+        status(participant, joints, &wake) {}
 
   /// Waits until every joint 1..n has a status satisfying pred.
   template <class Pred>
@@ -179,9 +179,11 @@ struct Harness {
     dds::Received<dds::StatusSample> s;
     for (;;) {
       const auto seen = wake.generation();
-      while (status.take(s)) {
+      std::uint16_t topic_joint = 0;
+      while (status.take(s, &topic_joint)) {
         const int i = s.value.joint_id - 1;
-        if (i >= 0 && i < n && pred(s.value)) ok[static_cast<std::size_t>(i)] = true;
+        if (s.value.joint_id == topic_joint && i < n && pred(s.value))
+          ok[static_cast<std::size_t>(i)] = true;
       }
       if (std::all_of(ok.begin(), ok.end(), [](bool b) { return b; })) return true;
       if (std::chrono::steady_clock::now() >= deadline) return false;
@@ -194,8 +196,9 @@ struct Harness {
   void configure(const std::vector<agents::Gains>& g,
                  const std::vector<agents::ReferenceSpec>& refs) {
     const int n = static_cast<int>(g.size());
-    ASSERT_TRUE(references.wait_for_matched(n, 20s)) << "agents' reference readers not matched";
-    ASSERT_TRUE(gains.wait_for_matched(n, 20s)) << "agents' gains readers not matched";
+    ASSERT_EQ(n, references.joints());
+    ASSERT_TRUE(references.wait_for_every_joint(20s)) << "agents' reference readers not matched";
+    ASSERT_TRUE(gains.wait_for_every_joint(20s)) << "agents' gains readers not matched";
     for (int i = 0; i < n; ++i) {
       const auto& r = refs[static_cast<std::size_t>(i)];
       dds::ReferenceSample s;
@@ -231,9 +234,9 @@ struct Harness {
 
   dds::Notifier wake;
   dds::Participant participant;
-  dds::Writer<dds::GainsTopic> gains;
-  dds::Writer<dds::ReferenceTopic> references;
-  dds::Reader<dds::StatusTopic> status;
+  dds::JointWriters<dds::GainsTopic> gains;
+  dds::JointWriters<dds::ReferenceTopic> references;
+  dds::JointReaders<dds::StatusTopic> status;
 };
 
 class RuntimePlant : public ::testing::Test {
@@ -315,18 +318,19 @@ TEST_F(RuntimePlant, LockstepTimeoutFailsNamingTheMissingJoint) {
   const auto robot = plant::RobotModel::load(kArm);
   const int n = robot.num_joints();
   // Agents for joints 1..n-1 only; the test's participant stands in for joint n's reader/writer
-  // (so discovery completes) but never answers.
+  // on joint n's topics (so discovery completes) but never answers.
   std::vector<std::unique_ptr<Process>> agents;
   for (int i = 1; i < n; ++i) agents.push_back(start_agent(i, kDomain));
   dds::Participant p(
       {"jointnet-runtime-test-silent", kDomain, "", dds::kDefaultParticipantProfile});
-  dds::Reader<dds::StateTopic> states(p, nullptr, dds::joint_filter(static_cast<std::uint16_t>(n)));
-  dds::Writer<dds::CommandTopic> silent(p);
+  dds::Reader<dds::StateTopic> states(p, dds::JointTopic{static_cast<std::uint16_t>(n)});
+  dds::Writer<dds::CommandTopic> silent(p, dds::JointTopic{static_cast<std::uint16_t>(n)});
   auto plant = start_plant(
       kDomain, {"--mode", "lockstep", "--duration", "1", "--lockstep-timeout-ms", "1500"},
       "runtime_plant_timeout");
-  // Tick 0 has started once joint n's state arrives. Then two commands the plant must not count
-  // as joint n's answer: one for a joint the robot does not have, one for another tick.
+  // Tick 0 has started once joint n's state arrives. Then two commands on joint n's command topic
+  // the plant must not count as joint n's answer: one naming another joint (9, which the robot
+  // does not have), one for another tick.
   dds::Received<dds::StateSample> first;
   ASSERT_TRUE(states.take_wait(first, 30s)) << plant->log();
   EXPECT_EQ(first.value.tick, 0u);
@@ -403,7 +407,7 @@ TEST_F(RuntimePlant, RealtimeRunReportsLatencyAndStopsCleanlyOnSigterm) {
 
   // A long run stopped by SIGTERM once it runs: exit 130, summary and partial trace written.
   const std::string part_path = ::testing::TempDir() + "/runtime_realtime_sigterm.csv";
-  dds::Reader<dds::StateTopic> watch(h.participant, nullptr, dds::joint_filter(1));
+  dds::Reader<dds::StateTopic> watch(h.participant, dds::JointTopic{1});
   auto longer =
       start_plant(kDomain, {"--mode", "realtime", "--duration", "60", "--trace", part_path},
                   "runtime_plant_sigterm");

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <memory>
 
 #include <gtest/gtest.h>
@@ -246,13 +247,27 @@ TEST(Convert, RoundTripsEveryType) {
 }
 
 // --- real pub/sub (two participants in this process) ---------------------------------------
-TEST_F(DdsTest, JointFilterDeliversOnlyThatJoint) {
+TEST(JointTopics, NamesArePerJointAndPerKind) {
+  EXPECT_EQ(joint_topic_name<StateTopic>(1), "jointnet/j1/state");
+  EXPECT_EQ(joint_topic_name<CommandTopic>(12), "jointnet/j12/command");
+  EXPECT_EQ(joint_topic_name<GainsTopic>(3), "jointnet/j3/gains");
+  EXPECT_EQ(joint_topic_name<ReferenceTopic>(4), "jointnet/j4/reference");
+  EXPECT_EQ(joint_topic_name<StatusTopic>(2), "jointnet/j2/status");
+  EXPECT_NE(joint_topic_name<StateTopic>(1), joint_topic_name<StateTopic>(11));
+}
+
+TEST_F(DdsTest, JointTopicDeliversOnlyThatJoint) {
   Participant pub({"jointnet-test-pub", 162, "", kDefaultParticipantProfile});
   Participant sub({"jointnet-test-sub", 162, "", kDefaultParticipantProfile});
-  Writer<StateTopic> w(pub);
-  Reader<StateTopic> r(sub, nullptr, joint_filter(2));
-  ASSERT_TRUE(w.wait_for_matched(1, 10s));
+  JointWriters<StateTopic> w(pub, 3);
+  Reader<StateTopic> r(sub, JointTopic{2});
+  EXPECT_EQ(r.topic_name(), "jointnet/j2/state");
+  EXPECT_EQ(w.at(2).topic_name(), "jointnet/j2/state");
+  ASSERT_TRUE(w.at(2).wait_for_matched(1, 10s));
   ASSERT_TRUE(r.wait_for_matched(1, 10s));
+  EXPECT_EQ(w.joints_matched(), 1);  // only joint 2's topic has a reader
+  EXPECT_EQ(w.at(1).matched(), 0);
+  EXPECT_EQ(w.at(3).matched(), 0);
   for (std::uint16_t j = 1; j <= 3; ++j) {
     StateSample s;
     s.joint_id = j;
@@ -260,6 +275,9 @@ TEST_F(DdsTest, JointFilterDeliversOnlyThatJoint) {
     s.publish_ns = monotonic_ns();
     ASSERT_TRUE(w.write(s));
   }
+  StateSample bad;
+  bad.joint_id = 4;  // no such joint: not written anywhere
+  EXPECT_FALSE(w.write(bad));
   Received<StateSample> got;
   ASSERT_TRUE(r.take_wait(got, 5s));
   EXPECT_EQ(got.value.joint_id, 2);
@@ -275,9 +293,47 @@ TEST_F(DdsTest, JointFilterDeliversOnlyThatJoint) {
   EXPECT_FALSE(r.take(got));
 }
 
+TEST_F(DdsTest, JointReadersTakeEveryJointAndNameTheTopic) {
+  Participant pub({"jointnet-test-agents", 166, "", kDefaultParticipantProfile});
+  Participant sub({"jointnet-test-plant", 166, "", kDefaultParticipantProfile});
+  Notifier wake;
+  JointReaders<CommandTopic> r(sub, 3, &wake);
+  Writer<CommandTopic> w1(pub, JointTopic{1});
+  Writer<CommandTopic> w3(pub, JointTopic{3});
+  ASSERT_TRUE(w1.wait_for_matched(1, 10s));
+  ASSERT_TRUE(w3.wait_for_matched(1, 10s));
+  ASSERT_TRUE(r.at(1).wait_for_matched(1, 10s));
+  ASSERT_TRUE(r.at(3).wait_for_matched(1, 10s));
+  EXPECT_EQ(r.joints_matched(), 2);
+  EXPECT_EQ(r.matched(), 2);
+  CommandSample c;
+  c.joint_id = 1;
+  c.u = 1.5;
+  ASSERT_TRUE(w1.write(c));
+  c.joint_id = 2;  // a wrong joint id on joint 3's topic: the reader reports the topic's joint
+  c.u = -2.0;
+  ASSERT_TRUE(w3.write(c));
+  std::map<std::uint16_t, CommandSample> by_topic;
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  Received<CommandSample> got;
+  std::uint16_t topic_joint = 0;
+  while (by_topic.size() < 2 && std::chrono::steady_clock::now() < deadline) {
+    const auto seen = wake.generation();
+    while (r.take(got, &topic_joint)) by_topic[topic_joint] = got.value;
+    if (by_topic.size() < 2) wake.wait_until(seen, deadline);
+  }
+  ASSERT_EQ(by_topic.size(), 2u);
+  EXPECT_EQ(by_topic.at(1).joint_id, 1);
+  EXPECT_EQ(by_topic.at(1).u, 1.5);
+  EXPECT_EQ(by_topic.at(3).joint_id, 2);
+  EXPECT_EQ(by_topic.at(3).u, -2.0);
+  EXPECT_FALSE(r.take(got));
+  EXPECT_THROW(JointReaders<CommandTopic>(sub, 0), std::invalid_argument);
+}
+
 TEST_F(DdsTest, GainsAreTransientLocalForLateReaders) {
   Participant pub({"jointnet-test-designer", 163, "", kDefaultParticipantProfile});
-  Writer<GainsTopic> w(pub);
+  JointWriters<GainsTopic> w(pub, 2);
   GainsSample g;
   g.joint_id = 1;
   g.version = 7;
@@ -288,11 +344,12 @@ TEST_F(DdsTest, GainsAreTransientLocalForLateReaders) {
   ASSERT_TRUE(w.write(g));
   // The reader is created after the samples were written.
   Participant sub({"jointnet-test-late-agent", 163, "", kDefaultParticipantProfile});
-  Reader<GainsTopic> r(sub, nullptr, joint_filter(1));
+  Reader<GainsTopic> r(sub, JointTopic{1});
   Received<GainsSample> got;
   ASSERT_TRUE(r.take_wait(got, 10s));
   EXPECT_EQ(got.value.version, 7u);
   EXPECT_EQ(got.value.k, (std::vector<double>{1, 2, 3, 4, 5}));
+  EXPECT_FALSE(r.take_wait(got, 300ms));  // joint 2's gains are on another topic
 }
 
 TEST_F(DdsTest, AlternativeProfilesDiscoverAndDeliver) {

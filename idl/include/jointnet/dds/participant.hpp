@@ -9,12 +9,14 @@
 /// Lifetime: Writers and Readers keep a reference to their Participant and must be destroyed
 /// before it (declare the Participant first).
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
@@ -29,7 +31,6 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
-#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
@@ -78,13 +79,11 @@ class Notifier {
   std::uint64_t generation_ = 0;
 };
 
-/// A DDS filter on a reader's topic (a ContentFilteredTopic in the DDS-SQL syntax).
-struct ContentFilter {
-  std::string expression;               ///< e.g. "joint_id = %0"
-  std::vector<std::string> parameters;  ///< e.g. {"1"}
+/// Selects joint `joint_id`'s own topic (joint_topic_name<Traits>(joint_id), topics.hpp) for a
+/// Writer or Reader instead of the shared topic Traits::kName.
+struct JointTopic {
+  std::uint16_t joint_id = 0;  ///< 1..n
 };
-/// The filter a per-joint reader uses: joint_id = `joint_id`.
-ContentFilter joint_filter(std::uint16_t joint_id);
 
 /// One DomainParticipant created from an XML profile, with one Publisher and one Subscriber.
 /// The QoS file is loaded with DomainParticipantFactory::load_XML_profiles_file; the participant's
@@ -104,26 +103,24 @@ class Participant {
   const std::filesystem::path& qos_file() const noexcept { return qos_file_; }
   const std::string& profile() const noexcept { return profile_; }
 
-  /// The topic of `Traits` (created and its type registered on first use). Used by Writer/Reader.
+  /// The topic `name` of type `Traits` (created, and the type registered, on first use; default:
+  /// the shared topic Traits::kName). Used by Writer/Reader.
   template <class Traits>
-  eprosima::fastdds::dds::Topic* topic() {
-    return topic_impl(Traits::kName, [] { return static_cast<eprosima::fastdds::dds::TopicDataType*>(
-                                          new typename Traits::PubSub()); });
+  eprosima::fastdds::dds::Topic* topic(const std::string& name = Traits::kName) {
+    return topic_impl(name, [] { return static_cast<eprosima::fastdds::dds::TopicDataType*>(
+                                     new typename Traits::PubSub()); });
   }
-  /// A ContentFilteredTopic on `related` (created once per name).
-  eprosima::fastdds::dds::ContentFilteredTopic* filtered_topic(
-      eprosima::fastdds::dds::Topic* related, const ContentFilter& filter);
   eprosima::fastdds::dds::Publisher* publisher() noexcept { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() noexcept { return subscriber_; }
 
  private:
-  eprosima::fastdds::dds::Topic* topic_impl(const char* name,
+  eprosima::fastdds::dds::Topic* topic_impl(const std::string& name,
                                             eprosima::fastdds::dds::TopicDataType* (*make)());
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
-  std::map<std::string, eprosima::fastdds::dds::ContentFilteredTopic*> filtered_;
+  std::map<std::string, eprosima::fastdds::dds::TypeSupport> types_;  // by type name
   std::mutex mutex_;
   int domain_ = 0;
   std::filesystem::path qos_file_;
@@ -155,7 +152,7 @@ class MatchCounter {
   std::condition_variable cv_;
   int count_ = 0;
 };
-[[noreturn]] void throw_entity_error(const char* what, const char* topic, const std::string& profile,
+[[noreturn]] void throw_entity_error(const char* what, const std::string& topic, const std::string& profile,
                                      const Participant& participant);
 }  // namespace detail
 
@@ -165,13 +162,21 @@ class Writer {
  public:
   using Value = typename Traits::Value;
   /// Throws std::runtime_error (naming topic, profile and file) if the writer cannot be created.
+  /// On the shared topic Traits::kName.
   explicit Writer(Participant& participant, const std::string& profile = Traits::kWriterProfile)
-      : participant_(participant) {
+      : Writer(participant, std::string(Traits::kName), profile) {}
+  /// On joint `joint.joint_id`'s own topic joint_topic_name<Traits>(joint_id).
+  Writer(Participant& participant, JointTopic joint,
+         const std::string& profile = Traits::kWriterProfile)
+      : Writer(participant, joint_topic_name<Traits>(joint.joint_id), profile) {}
+  /// On the topic `topic_name` (of type Traits).
+  Writer(Participant& participant, const std::string& topic_name, const std::string& profile)
+      : participant_(participant), topic_name_(topic_name) {
     writer_ = participant.publisher()->create_datawriter_with_profile(
-        participant.topic<Traits>(), profile, &listener_,
+        participant.topic<Traits>(topic_name), profile, &listener_,
         eprosima::fastdds::dds::StatusMask::publication_matched());
     if (writer_ == nullptr)
-      detail::throw_entity_error("data writer", Traits::kName, profile, participant);
+      detail::throw_entity_error("data writer", topic_name, profile, participant);
   }
   ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;
@@ -188,6 +193,8 @@ class Writer {
   bool wait_for_matched(int n, std::chrono::milliseconds timeout) {
     return listener_.matched.wait_for_at_least(n, timeout);
   }
+  /// The DDS topic name this writer publishes on.
+  const std::string& topic_name() const noexcept { return topic_name_; }
   eprosima::fastdds::dds::DataWriter& native() noexcept { return *writer_; }
 
  private:
@@ -199,6 +206,7 @@ class Writer {
     detail::MatchCounter matched;
   };
   Participant& participant_;
+  std::string topic_name_;
   Listener listener_;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   typename Traits::Msg msg_;
@@ -211,29 +219,33 @@ struct Received {
   std::int64_t receive_ns = 0;  ///< CLOCK_MONOTONIC ns when the DDS listener took the sample
 };
 
-/// A typed DataReader of topic `Traits`, QoS from an XML profile, optionally on a
-/// ContentFilteredTopic. Its listener copies each valid sample into a bounded queue of `capacity`
+/// A typed DataReader of topic `Traits` (the shared topic, or one joint's own topic), QoS from an
+/// XML profile. Its listener copies each valid sample into a bounded queue of `capacity`
 /// (preallocated; when full the oldest is dropped and counted) and notifies `notifier`.
 template <class Traits>
 class Reader {
  public:
   using Value = typename Traits::Value;
   /// Throws std::runtime_error (naming topic, profile and file) if the reader cannot be created.
-  Reader(Participant& participant, Notifier* notifier = nullptr,
-         std::optional<ContentFilter> filter = std::nullopt,
+  /// On the shared topic Traits::kName.
+  explicit Reader(Participant& participant, Notifier* notifier = nullptr,
+                  const std::string& profile = Traits::kReaderProfile, std::size_t capacity = 64)
+      : Reader(participant, std::string(Traits::kName), notifier, profile, capacity) {}
+  /// On joint `joint.joint_id`'s own topic joint_topic_name<Traits>(joint_id).
+  Reader(Participant& participant, JointTopic joint, Notifier* notifier = nullptr,
          const std::string& profile = Traits::kReaderProfile, std::size_t capacity = 64)
-      : participant_(participant), listener_(*this), notifier_(notifier), queue_(capacity == 0 ? 1 : capacity) {
-    eprosima::fastdds::dds::TopicDescription* description = participant.topic<Traits>();
-    if (filter) {
-      filter_ = *filter;
-      description = participant.filtered_topic(participant.topic<Traits>(), *filter);
-    }
+      : Reader(participant, joint_topic_name<Traits>(joint.joint_id), notifier, profile, capacity) {}
+  /// On the topic `topic_name` (of type Traits).
+  Reader(Participant& participant, const std::string& topic_name, Notifier* notifier,
+         const std::string& profile, std::size_t capacity)
+      : participant_(participant), topic_name_(topic_name), listener_(*this), notifier_(notifier),
+        queue_(capacity == 0 ? 1 : capacity) {
     reader_ = participant.subscriber()->create_datareader_with_profile(
-        description, profile, &listener_,
+        participant.topic<Traits>(topic_name), profile, &listener_,
         eprosima::fastdds::dds::StatusMask::data_available() <<
             eprosima::fastdds::dds::StatusMask::subscription_matched());
     if (reader_ == nullptr)
-      detail::throw_entity_error("data reader", Traits::kName, profile, participant);
+      detail::throw_entity_error("data reader", topic_name, profile, participant);
   }
   ~Reader() { participant_.subscriber()->delete_datareader(reader_); }
   Reader(const Reader&) = delete;
@@ -265,8 +277,8 @@ class Reader {
   bool wait_for_matched(int n, std::chrono::milliseconds timeout) {
     return listener_.matched.wait_for_at_least(n, timeout);
   }
-  /// The filter this reader subscribes with (none: every instance of the topic).
-  const std::optional<ContentFilter>& filter() const noexcept { return filter_; }
+  /// The DDS topic name this reader subscribes to.
+  const std::string& topic_name() const noexcept { return topic_name_; }
   eprosima::fastdds::dds::DataReader& native() noexcept { return *reader_; }
 
  private:
@@ -306,16 +318,132 @@ class Reader {
   }
 
   Participant& participant_;
+  std::string topic_name_;
   Listener listener_;
   Notifier* notifier_;
   Notifier own_;
-  std::optional<ContentFilter> filter_;
   std::mutex mutex_;
   std::vector<Received<Value>> queue_;
   std::size_t head_ = 0;
   std::size_t size_ = 0;
   std::atomic<std::uint64_t> overflows_{0};
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+};
+
+/// One Writer per joint 1..n, each on its joint's own topic; write() routes a sample by its
+/// joint_id. For the plant (states), the designer (gains) and the launcher (references).
+template <class Traits>
+class JointWriters {
+ public:
+  using Value = typename Traits::Value;
+  /// Throws std::invalid_argument if n < 1, std::runtime_error as Writer does.
+  JointWriters(Participant& participant, int n,
+               const std::string& profile = Traits::kWriterProfile) {
+    if (n < 1) throw std::invalid_argument("JointWriters: " + std::to_string(n) + " joints (expected >= 1)");
+    for (int i = 1; i <= n; ++i)
+      writers_.push_back(std::make_unique<Writer<Traits>>(
+          participant, JointTopic{static_cast<std::uint16_t>(i)}, profile));
+  }
+  int joints() const noexcept { return static_cast<int>(writers_.size()); }
+  /// Writes `value` on joint value.joint_id's topic; false if that joint is not 1..n or DDS
+  /// refused the sample.
+  bool write(const Value& value) {
+    if (value.joint_id < 1 || value.joint_id > writers_.size()) return false;
+    return writers_[value.joint_id - 1u]->write(value);
+  }
+  /// Joint `joint_id`'s writer (1..n; throws std::out_of_range otherwise).
+  Writer<Traits>& at(std::uint16_t joint_id) { return *writers_.at(joint_id - 1u); }
+  /// Matched readers summed over the joints.
+  int matched() const {
+    int sum = 0;
+    for (const auto& w : writers_) sum += w->matched();
+    return sum;
+  }
+  /// Waits until every joint's writer has at least one match; false on timeout.
+  bool wait_for_every_joint(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (auto& e : writers_) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      if (!e->wait_for_matched(1, std::max(left, std::chrono::milliseconds(0)))) return false;
+    }
+    return true;
+  }
+  /// Number of joints whose writer has at least one matched reader.
+  int joints_matched() const {
+    int count = 0;
+    for (const auto& w : writers_) count += w->matched() > 0 ? 1 : 0;
+    return count;
+  }
+
+ private:
+  std::vector<std::unique_ptr<Writer<Traits>>> writers_;
+};
+
+/// One Reader per joint 1..n, each on its joint's own topic, all waking the same Notifier. For
+/// the plant (commands, status) and the designer (status).
+template <class Traits>
+class JointReaders {
+ public:
+  using Value = typename Traits::Value;
+  /// Throws std::invalid_argument if n < 1, std::runtime_error as Reader does.
+  JointReaders(Participant& participant, int n, Notifier* notifier = nullptr,
+               const std::string& profile = Traits::kReaderProfile, std::size_t capacity = 64) {
+    if (n < 1) throw std::invalid_argument("JointReaders: " + std::to_string(n) + " joints (expected >= 1)");
+    for (int i = 1; i <= n; ++i)
+      readers_.push_back(std::make_unique<Reader<Traits>>(
+          participant, JointTopic{static_cast<std::uint16_t>(i)}, notifier, profile, capacity));
+  }
+  int joints() const noexcept { return static_cast<int>(readers_.size()); }
+  /// Takes one queued sample of any joint's topic (round robin over the joints); `topic_joint`
+  /// (if not null) is the joint whose topic it came from, which a well-behaved writer makes
+  /// equal to value.joint_id. False if no joint has a sample queued.
+  bool take(Received<Value>& out, std::uint16_t* topic_joint = nullptr) {
+    const std::size_t n = readers_.size();
+    for (std::size_t step = 0; step < n; ++step) {
+      const std::size_t i = (next_ + step) % n;
+      if (readers_[i]->take(out)) {
+        next_ = (i + 1) % n;
+        if (topic_joint != nullptr) *topic_joint = static_cast<std::uint16_t>(i + 1);
+        return true;
+      }
+    }
+    return false;
+  }
+  /// Joint `joint_id`'s reader (1..n; throws std::out_of_range otherwise).
+  Reader<Traits>& at(std::uint16_t joint_id) { return *readers_.at(joint_id - 1u); }
+  /// Matched writers summed over the joints.
+  int matched() const {
+    int sum = 0;
+    for (const auto& r : readers_) sum += r->matched();
+    return sum;
+  }
+  /// Waits until every joint's reader has at least one match; false on timeout.
+  bool wait_for_every_joint(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (auto& e : readers_) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      if (!e->wait_for_matched(1, std::max(left, std::chrono::milliseconds(0)))) return false;
+    }
+    return true;
+  }
+  /// Number of joints whose reader has at least one matched writer.
+  int joints_matched() const {
+    int count = 0;
+    for (const auto& r : readers_) count += r->matched() > 0 ? 1 : 0;
+    return count;
+  }
+  /// Samples dropped because a joint's queue was full, summed.
+  std::uint64_t overflows() const noexcept {
+    std::uint64_t sum = 0;
+    for (const auto& r : readers_) sum += r->overflows();
+    return sum;
+  }
+
+ private:
+  std::vector<std::unique_ptr<Reader<Traits>>> readers_;
+  std::size_t next_ = 0;
 };
 
 }  // namespace jointnet::dds

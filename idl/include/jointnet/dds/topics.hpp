@@ -6,6 +6,9 @@
 #include <jointnet/idl/jointnet.h>
 #include <jointnet/idl/jointnetPubSubTypes.h>
 
+#include <cstdint>
+#include <string>
+
 #include "jointnet/dds/samples.hpp"
 
 namespace jointnet::dds {
@@ -25,9 +28,14 @@ StatusSample from_msg(const msg::AgentStatus& m);
 void to_msg(const StatusSample& v, msg::AgentStatus& m);
 
 /// Topic traits: a Writer<T>/Reader<T> (jointnet/dds/participant.hpp) needs
-///   Msg, PubSub (generated), Value (samples.hpp), kName (DDS topic name), kWriterProfile,
-///   kReaderProfile (names in deploy/qos/jointnet_qos.xml), kKeyed (has @key joint_id).
+///   Msg, PubSub (generated), Value (samples.hpp), kName (the shared DDS topic name),
+///   kWriterProfile, kReaderProfile (names in deploy/qos/jointnet_qos.xml), kKeyed (has @key
+///   joint_id). Per-joint traits also have kJointSuffix: joint i's own topic is
+///   joint_topic_name<T>(i) = "jointnet/j<i>/<suffix>" (state, command, gains, reference, status).
+///   The agents use only their own joint's topics (no content filter: isolation is what a reader
+///   is created on); the commit topic is shared by all agents (it names a version, no joint).
 struct StateTopic {
+  static constexpr const char* kJointSuffix = "state";
   using Msg = msg::JointState;
   using PubSub = msg::JointStatePubSubType;
   using Value = StateSample;
@@ -37,6 +45,7 @@ struct StateTopic {
   static constexpr bool kKeyed = true;
 };
 struct CommandTopic {
+  static constexpr const char* kJointSuffix = "command";
   using Msg = msg::JointCommand;
   using PubSub = msg::JointCommandPubSubType;
   using Value = CommandSample;
@@ -46,6 +55,7 @@ struct CommandTopic {
   static constexpr bool kKeyed = true;
 };
 struct GainsTopic {
+  static constexpr const char* kJointSuffix = "gains";
   using Msg = msg::JointGains;
   using PubSub = msg::JointGainsPubSubType;
   using Value = GainsSample;
@@ -64,6 +74,7 @@ struct GainsCommitTopic {
   static constexpr bool kKeyed = false;
 };
 struct ReferenceTopic {
+  static constexpr const char* kJointSuffix = "reference";
   using Msg = msg::JointReference;
   using PubSub = msg::JointReferencePubSubType;
   using Value = ReferenceSample;
@@ -73,6 +84,7 @@ struct ReferenceTopic {
   static constexpr bool kKeyed = true;
 };
 struct StatusTopic {
+  static constexpr const char* kJointSuffix = "status";
   using Msg = msg::AgentStatus;
   using PubSub = msg::AgentStatusPubSubType;
   using Value = StatusSample;
@@ -81,5 +93,15 @@ struct StatusTopic {
   static constexpr const char* kReaderProfile = "status_reader";
   static constexpr bool kKeyed = true;
 };
+
+/// Joint `joint_id`'s own DDS topic of `Traits`: "jointnet/j<joint_id>/<Traits::kJointSuffix>".
+template <class Traits>
+std::string joint_topic_name(std::uint16_t joint_id) {
+  std::string name = "jointnet/j";  // appended piecewise: avoids a GCC 12 -Wrestrict false positive
+  name += std::to_string(joint_id);
+  name += '/';
+  name += Traits::kJointSuffix;
+  return name;
+}
 
 }  // namespace jointnet::dds
