@@ -310,9 +310,9 @@ int run(const RunArgs& a) {
   }
   dds::clean_shm();
 
+  const Eigen::VectorXd vmax = model.voltage_limit();
   const auto summary = deploy::summarize(exp, results, a.mode,
-                                         std::vector<double>(model.voltage_limit().data(),
-                                                             model.voltage_limit().data() + n));
+                                         std::vector<double>(vmax.data(), vmax.data() + n));
   auto s = summary;
   s["launcher_wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count();
   s["domain"] = domain;

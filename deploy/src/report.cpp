@@ -84,13 +84,23 @@ nlohmann::json summarize(const Experiment& e, const std::vector<PhaseResult>& ph
         }
       }
     }
-    // Stability: finite everywhere, and every joint within 0.1 rad of its reference at the end.
+    // Stability: finite everywhere, and over the last 20 % of the phase every joint stays within
+    // 2 max|r| + 0.05 rad of its reference (a diverging loop leaves that band; a lagging but
+    // stable sine tracker does not).
     bool phase_stable = tr.rows > 0 && tr.x_true.allFinite();
-    if (tr.rows > 0) {
-      const auto last = static_cast<Eigen::Index>(tr.rows - 1);
-      for (int j = 0; j < n; ++j) {
-        const double r = tr.reference(last, j);
-        if (!std::isfinite(r) || std::abs(tr.x_true(last, j) - r) > 0.1) phase_stable = false;
+    for (int j = 0; j < n && phase_stable; ++j) {
+      double rmax = 0.0;
+      for (std::size_t k = 0; k < tr.rows; ++k) {
+        const double r = tr.reference(static_cast<Eigen::Index>(k), j);
+        if (std::isfinite(r)) rmax = std::max(rmax, std::abs(r));
+      }
+      for (std::size_t k = tr.rows - tr.rows / 5; k < tr.rows; ++k) {
+        const auto row = static_cast<Eigen::Index>(k);
+        const double r = tr.reference(row, j);
+        if (!std::isfinite(r) || std::abs(tr.x_true(row, j) - r) > 2.0 * rmax + 0.05) {
+          phase_stable = false;
+          break;
+        }
       }
     }
     for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(tr.rows); ++k) {
