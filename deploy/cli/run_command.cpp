@@ -88,11 +88,12 @@ class Conductor {
     }
   }
 
-  /// Publishes the phase's references (version v) and waits until every agent reports it and
-  /// has gains active.
-  void configure(const deploy::Phase& phase, std::uint32_t version, std::chrono::seconds timeout,
-                 const dds::ShutdownSignal& stop, const std::vector<deploy::ChildProcess*>& watch) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
+  /// Publishes the phase's references (version v) and waits until every agent reports it. Call
+  /// it before the gains are published: an agent's status keeps only its latest note, so the
+  /// "reference vN" note must be seen before the gains note replaces it.
+  void publish_references(const deploy::Phase& phase, std::uint32_t version,
+                          std::chrono::seconds timeout, const dds::ShutdownSignal& stop,
+                          const std::vector<deploy::ChildProcess*>& watch) {
     for (int i = 0; i < n_; ++i) {
       if (!references_[static_cast<std::size_t>(i)]->wait_for_matched(1, timeout)) {
         throw std::runtime_error("agent " + std::to_string(i + 1) +
@@ -113,22 +114,42 @@ class Conductor {
         throw std::runtime_error("DDS refused the reference of joint " + std::to_string(i + 1));
       }
     }
-    std::vector<bool> has_ref(static_cast<std::size_t>(n_)), has_gains(static_cast<std::size_t>(n_));
     const std::string want = "reference v" + std::to_string(version);
+    wait_all([&](const dds::StatusSample& st) { return st.message.rfind(want, 0) == 0; },
+             "no " + want, timeout, stop, watch);
+  }
+
+  /// Drops every status received so far (from the agents of earlier phases, now stopped).
+  void drain() {
+    dds::Received<dds::StatusSample> st;
+    for (auto& r : status_) {
+      while (r->take(st)) {
+      }
+    }
+  }
+
+  /// Waits until every agent reports active gains.
+  void wait_for_gains(std::chrono::seconds timeout, const dds::ShutdownSignal& stop,
+                      const std::vector<deploy::ChildProcess*>& watch) {
+    wait_all([](const dds::StatusSample& st) { return st.active_version > 0; }, "no active gains",
+             timeout, stop, watch);
+  }
+
+ private:
+  template <class Pred>
+  void wait_all(Pred pred, const std::string& what, std::chrono::seconds timeout,
+                const dds::ShutdownSignal& stop, const std::vector<deploy::ChildProcess*>& watch) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    std::vector<bool> ok(static_cast<std::size_t>(n_), false);
     dds::Received<dds::StatusSample> st;
     for (;;) {
       const auto seen = wake_.generation();
       for (int i = 0; i < n_; ++i) {
         while (status_[static_cast<std::size_t>(i)]->take(st)) {
-          if (st.value.joint_id != i + 1) continue;
-          if (st.value.message.rfind(want, 0) == 0) has_ref[static_cast<std::size_t>(i)] = true;
-          if (st.value.active_version > 0) has_gains[static_cast<std::size_t>(i)] = true;
-          last_tick_ = std::max(last_tick_, st.value.last_tick);
+          if (st.value.joint_id == i + 1 && pred(st.value)) ok[static_cast<std::size_t>(i)] = true;
         }
       }
-      bool all = true;
-      for (int i = 0; i < n_; ++i) all = all && has_ref[static_cast<std::size_t>(i)] && has_gains[static_cast<std::size_t>(i)];
-      if (all) return;
+      if (std::all_of(ok.begin(), ok.end(), [](bool b) { return b; })) return;
       if (stop.requested()) throw Interrupted();
       for (auto* c : watch) {
         if (auto rc = c->poll()) {
@@ -139,23 +160,20 @@ class Conductor {
       if (std::chrono::steady_clock::now() >= deadline) {
         std::string missing;
         for (int i = 0; i < n_; ++i) {
-          if (!has_ref[static_cast<std::size_t>(i)]) missing += " joint " + std::to_string(i + 1) + " (no " + want + ")";
-          else if (!has_gains[static_cast<std::size_t>(i)]) missing += " joint " + std::to_string(i + 1) + " (no active gains)";
+          if (!ok[static_cast<std::size_t>(i)]) missing += " joint " + std::to_string(i + 1);
         }
         throw std::runtime_error("the agents were not ready within " + std::to_string(timeout.count()) +
-                                 " s:" + missing);
+                                 " s (" + what + "):" + missing);
       }
       wake_.wait_until(seen, std::min(deadline, std::chrono::steady_clock::now() + 200ms));
     }
   }
 
- private:
   int n_;
   dds::Notifier& wake_;
   dds::Participant participant_;
   std::vector<std::unique_ptr<dds::Writer<dds::ReferenceTopic>>> references_;
   std::vector<std::unique_ptr<dds::Reader<dds::StatusTopic>>> status_;
-  std::uint64_t last_tick_ = 0;
 };
 
 std::vector<std::string> with_rt(const RunArgs& a, std::vector<std::string> argv) {
@@ -230,6 +248,15 @@ int run(const RunArgs& a) {
           with_rt(a, {agent_bin.string(), "--joint", std::to_string(i), "--domain", dom}),
           out / "logs" / (tag + ".agent" + std::to_string(i) + ".log")));
     }
+    std::vector<deploy::ChildProcess*> watch;
+    for (auto& c : procs) watch.push_back(c.get());
+    if (!a.quiet) {
+      std::cout << "phase " << p + 1 << "/" << exp.phases.size() << " " << ph.name << ": starting "
+                << n + 1 << " processes ..." << std::flush;
+    }
+    const auto setup = std::chrono::seconds(a.setup_timeout_s);
+    conductor.drain();
+    conductor.publish_references(ph, static_cast<std::uint32_t>(p + 1), setup, stop, watch);
     std::vector<std::string> dargv{designer_bin.string(), "--robot", a.robot, "--gains",
                                    gains_path.string(), "--domain", dom};
     if (a.feedforward != 0.0) {
@@ -240,14 +267,8 @@ int run(const RunArgs& a) {
     }
     procs.push_back(std::make_unique<deploy::ChildProcess>("designer", dargv,
                                                            out / "logs" / (tag + ".designer.log")));
-    std::vector<deploy::ChildProcess*> watch;
-    for (auto& c : procs) watch.push_back(c.get());
-
-    if (!a.quiet) {
-      std::cout << "phase " << p + 1 << "/" << exp.phases.size() << " " << ph.name << ": starting "
-                << n + 1 << " processes ..." << std::flush;
-    }
-    conductor.configure(ph, static_cast<std::uint32_t>(p + 1), std::chrono::seconds(a.setup_timeout_s), stop, watch);
+    watch.push_back(procs.back().get());
+    conductor.wait_for_gains(setup, stop, watch);
 
     std::vector<std::string> pargv{plant_bin.string(), "--mode", a.mode, "--duration",
                                    std::to_string(ph.duration_s), "--robot", a.robot, "--domain", dom,

@@ -1,0 +1,166 @@
+// `jointnet run` end to end: the real launcher starting the plant, 4 agents and the designer as
+// separate processes over real DDS (own domain ids 191-194), its outputs, Ctrl-C, bad input.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+#include "jointnet/deploy/process.hpp"
+
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+const std::string kJointnet = std::string(JOINTNET_BINARY_DIR) + "/deploy/jointnet";
+
+fs::path fresh_dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("jointnet_run_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(d);
+  return d;
+}
+
+struct Result {
+  int exit_code;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = kJointnet + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = p ? pclose(p) : -1;
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+// No jointnet node may outlive the launcher.
+int count_nodes() {
+  FILE* p = popen("pgrep -c -f 'jointnet-(agent|plant|designer) .*--domain 19[1-4]'", "r");
+  int n = 0;
+  if (p) {
+    if (fscanf(p, "%d", &n) != 1) n = 0;
+    pclose(p);
+  }
+  return n;
+}
+
+TEST(JointnetRun, PaperExperimentInLockstepPassesEveryCheck) {
+  const auto out = fresh_dir("paper");
+  const auto r = run("run --mode lockstep --experiment paper --domain 191 --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("checks: stable yes, every step settled (2%) yes, voltage under the limit yes"));
+  const auto s = read_json(out / "summary.json");
+  EXPECT_EQ(s["mode"], "lockstep");
+  EXPECT_EQ(s["experiment"], "paper");
+  EXPECT_EQ(s["ticks"].get<int>(), 31000);
+  EXPECT_GT(s["realtime_factor"].get<double>(), 0.0);
+  EXPECT_EQ(s["missed_ticks"].get<int>(), 0);
+  ASSERT_EQ(s["joints"].size(), 4u);
+  for (const auto& j : s["joints"]) {
+    SCOPED_TRACE(j.dump());
+    EXPECT_TRUE(j["step"]["settled"].get<bool>());
+    for (const char* k : {"rise_time_s", "overshoot_pct", "settling_time_s", "steady_state_error_rad", "max_abs_u_v"}) {
+      EXPECT_TRUE(j["step"][k].is_number()) << k;
+    }
+    EXPECT_LT(j["step"]["max_abs_u_v"].get<double>(), 24.0);
+    for (const char* k : {"gain_db", "phase_deg", "rms_error_rad"}) EXPECT_TRUE(j["sine"][k].is_number()) << k;
+  }
+  EXPECT_TRUE(s["checks"]["passed"].get<bool>());
+  // Outputs: the merged trace (a row per tick), a plot per experiment and joint, the report.
+  std::ifstream trace(out / "trace.csv");
+  std::string line;
+  std::getline(trace, line);
+  EXPECT_EQ(line.rfind("phase,tick,t,r1,q1,th1,m_q1,m_th1,u1,", 0), 0u);
+  int rows = 0;
+  while (std::getline(trace, line)) ++rows;
+  EXPECT_EQ(rows, 31000);
+  for (const char* png : {"step_j1_j1.png", "step_j4_j4.png", "sine_j1.png", "sine_j4.png"}) {
+    EXPECT_TRUE(fs::exists(out / png) || !fs::exists("/usr/bin/python3")) << png;
+  }
+  EXPECT_TRUE(fs::exists(out / "report.md"));
+  EXPECT_EQ(count_nodes(), 0);
+  fs::remove_all(out);
+}
+
+TEST(JointnetRun, ShortRealtimeRunReportsLatencyPercentiles) {
+  const auto out = fresh_dir("rt");
+  const auto r = run("run --mode realtime --experiment step --duration 3 --domain 192 --no-plots --out " + out.string());
+  // The run completes; whether every step settles in 3 s of realtime on a busy machine is the
+  // check's business (exit 1), not a crash.
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.output;
+  const auto s = read_json(out / "summary.json");
+  EXPECT_EQ(s["mode"], "realtime");
+  ASSERT_TRUE(s.contains("latency_us")) << s.dump();
+  const auto& l = s["latency_us"];
+  EXPECT_GT(l["p50"].get<double>(), 0.0);
+  EXPECT_LE(l["p50"].get<double>(), l["p99"].get<double>());
+  EXPECT_LE(l["p99"].get<double>(), l["p999"].get<double>());
+  EXPECT_LE(l["p999"].get<double>(), l["max"].get<double>());
+  EXPECT_GT(l["count"].get<int>(), 3000 * 4 / 2);
+  EXPECT_TRUE(s["checks"]["stable"].get<bool>());
+  EXPECT_THAT(r.output, HasSubstr("loop latency"));
+  EXPECT_EQ(count_nodes(), 0);
+  fs::remove_all(out);
+}
+
+TEST(JointnetRun, CtrlCStopsEveryProcess) {
+  const auto out = fresh_dir("sigint");
+  jointnet::deploy::ChildProcess launcher(
+      "jointnet run", {kJointnet, "run", "--mode", "lockstep", "--experiment", "paper", "--domain", "193",
+                       "--no-plots", "--out", out.string()},
+      fs::temp_directory_path() / ("jointnet_run_sigint_" + std::to_string(::getpid()) + ".log"));
+  // Wait until the first phase is running (its plant trace path appears in the logs folder).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!fs::exists(out / "logs" / "1_step_j1.plant.log") && std::chrono::steady_clock::now() < deadline &&
+         !launcher.poll()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_FALSE(launcher.poll()) << launcher.log_tail();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // let the plant tick a while
+  ::kill(launcher.pid(), SIGINT);
+  const auto rc = launcher.wait_for(std::chrono::seconds(20));
+  ASSERT_TRUE(rc.has_value()) << "the launcher did not stop on SIGINT";
+  EXPECT_EQ(*rc, 130) << launcher.log_tail();
+  EXPECT_THAT(launcher.log_tail(), HasSubstr("interrupted"));
+  EXPECT_EQ(count_nodes(), 0);
+  fs::remove_all(out);
+}
+
+TEST(JointnetRun, BadInputGetsAClearError) {
+  const auto out = fresh_dir("bad");
+  fs::create_directories(out);
+  std::ofstream(out / "exp.yaml") << "phases:\n  - duration_s: 3\n    references: [{joint: 9, kind: step}]\n";
+  auto r = run("run --mode lockstep --domain 194 --experiment " + (out / "exp.yaml").string() + " --out " + (out / "o").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("phases[0].references[0].joint"));
+  r = run("run --mode sideways --domain 194 --out " + (out / "o").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--mode 'sideways'"));
+  r = run("run --experiment bogus --domain 194 --out " + (out / "o").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("unknown experiment 'bogus'"));
+  r = run("run --gains /nonexistent/gains.yaml --domain 194 --out " + (out / "o").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("/nonexistent/gains.yaml"));
+  EXPECT_EQ(count_nodes(), 0);
+  fs::remove_all(out);
+}
+
+}  // namespace
