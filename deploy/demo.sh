@@ -1,29 +1,23 @@
 #!/usr/bin/env bash
 # The main job behind `make demo`. Usage: deploy/demo.sh path/to/jointnet OUT_DIR
 #
-# The distributed runtime (issue 4) is not there yet, so for now the demo is the open-loop
-# plant: it prints the model at home, designs the gains if the designer is built, runs a 5 s
-# open-loop chirp around the holding voltage on the nonlinear CVODE plant, and plots it.
+# Runs the paper's experiment (section IV-C) on the distributed system: per phase, the CVODE
+# plant, one agent process per joint and the designer, talking only over Fast DDS on this host,
+# in realtime at 1 kHz. As root it runs the plant and agents under SCHED_FIFO (chrt) so that a
+# busy 2-core machine still holds 1 kHz. Outputs (summary.json, trace.csv, plots, report.md) land
+# in OUT_DIR.
 set -euo pipefail
 jointnet=${1:?usage: demo.sh JOINTNET OUT_DIR}
 out=${2:?usage: demo.sh JOINTNET OUT_DIR}
-here=$(cd "$(dirname "$0")" && pwd)
-mkdir -p "$out"
+rt=()
+if [ "$(id -u)" -eq 0 ] && command -v chrt >/dev/null; then rt=(--rt-priority 50); fi
 
-echo "== jointnet demo: open-loop simulation (the distributed closed loop is not built yet) =="
-"$jointnet" model --export-linear "$out/linear_model.json"
+echo "== jointnet demo: the paper's step and sine experiments, realtime, 1 process per joint =="
+"$jointnet" model | head -6
 echo
-if "$jointnet" design --help >/dev/null 2>&1 && ! "$jointnet" design --help 2>&1 | grep -q 'not built yet'; then
-  echo "== decentralized LMI-LQR design (paper Table I) =="
-  "$jointnet" design --json "$out/design.json" || echo "(design failed: see above)"
-  echo
-fi
-echo "== open-loop run: 5 s, holding voltage + 1 V chirp 0.1-5 Hz on every joint =="
-"$jointnet" simulate --signal chirp --duration 5 --out "$out/openloop.csv"
-if /usr/bin/python3 -c 'import matplotlib' 2>/dev/null; then
-  /usr/bin/python3 "$here/plot/plot_openloop.py" "$out/openloop.csv" "$out/openloop.png"
-else
-  echo "(python3-matplotlib missing: no plot)"
-fi
+"$jointnet" design --json "$out/design.json" 2>/dev/null | sed -n '1,12p' || true
 echo
-echo "demo outputs in $out/: linear_model.json, openloop.csv, openloop.png"
+rm -rf "$out/run"
+"$jointnet" run --mode realtime --experiment paper --out "$out/run" "${rt[@]}"
+echo
+echo "open $out/run/report.md (summary table and plots); every figure is in $out/run/summary.json"

@@ -19,16 +19,20 @@ struct Columns {
   std::vector<double> t, r, y, u;
 };
 
+// A tick whose command did not arrive (realtime) has r and u NaN in the trace; the plant held the
+// previous voltage then, and the reference is a function of time, so both are carried forward.
 Columns window_columns(const runtime::Trace& tr, int joint) {
   Columns c;
   const auto j = static_cast<Eigen::Index>(joint - 1);
+  double r_last = 0.0, u_last = 0.0;
   for (std::size_t k = 0; k < tr.rows; ++k) {
     const auto row = static_cast<Eigen::Index>(k);
     c.t.push_back(tr.time_s[k]);
-    c.r.push_back(tr.reference(row, j));
+    if (std::isfinite(tr.reference(row, j))) r_last = tr.reference(row, j);
+    if (std::isfinite(tr.u(row, j))) u_last = tr.u(row, j);
+    c.r.push_back(r_last);
     c.y.push_back(tr.x_true(row, j));
-    const double u = tr.u(row, j);
-    c.u.push_back(std::isfinite(u) ? u : 0.0);
+    c.u.push_back(u_last);
   }
   return c;
 }
@@ -88,16 +92,12 @@ nlohmann::json summarize(const Experiment& e, const std::vector<PhaseResult>& ph
     // 2 max|r| + 0.05 rad of its reference (a diverging loop leaves that band; a lagging but
     // stable sine tracker does not).
     bool phase_stable = tr.rows > 0 && tr.x_true.allFinite();
-    for (int j = 0; j < n && phase_stable; ++j) {
+    for (int j = 1; j <= n && phase_stable; ++j) {
+      const Columns c = window_columns(tr, j);
       double rmax = 0.0;
-      for (std::size_t k = 0; k < tr.rows; ++k) {
-        const double r = tr.reference(static_cast<Eigen::Index>(k), j);
-        if (std::isfinite(r)) rmax = std::max(rmax, std::abs(r));
-      }
-      for (std::size_t k = tr.rows - tr.rows / 5; k < tr.rows; ++k) {
-        const auto row = static_cast<Eigen::Index>(k);
-        const double r = tr.reference(row, j);
-        if (!std::isfinite(r) || std::abs(tr.x_true(row, j) - r) > 2.0 * rmax + 0.05) {
+      for (double r : c.r) rmax = std::max(rmax, std::abs(r));
+      for (std::size_t k = c.t.size() - c.t.size() / 5; k < c.t.size(); ++k) {
+        if (std::abs(c.y[k] - c.r[k]) > 2.0 * rmax + 0.05) {
           phase_stable = false;
           break;
         }

@@ -75,6 +75,17 @@ TEST(RunSummary, PaperExperimentInProcessIsStableSettledAndFarFromTheLimit) {
     EXPECT_GT(j["sine"]["phase_deg"].get<double>(), -180.0);
   }
   EXPECT_EQ(s["joints"][1]["sine"]["signal"], "cosine");
+  // Missed commands (realtime: r and u NaN in the trace) are carried forward, not unstable.
+  auto missed = results;
+  for (auto& pr : missed) {
+    for (Eigen::Index k = 100; k < static_cast<Eigen::Index>(pr.trace.rows); k += 37) {
+      pr.trace.reference.row(k).setConstant(std::nan(""));
+      pr.trace.u.row(k).setConstant(std::nan(""));
+    }
+  }
+  const auto sm = summarize(exp, missed, "in-process", std::vector<double>(n, 24.0));
+  EXPECT_TRUE(sm["checks"]["passed"].get<bool>()) << sm["checks"].dump();
+  EXPECT_NEAR(sm["joints"][0]["sine"]["gain_db"].get<double>(), s["joints"][0]["sine"]["gain_db"].get<double>(), 0.05);
   // A diverging phase is caught: blow the last fifth of one trace up.
   auto broken = results;
   auto& tr = broken.back().trace;
