@@ -11,19 +11,19 @@ function(jointnet_idl_library)
   foreach(idl ${ARG_FILES})
     get_filename_component(idl_abs ${idl} ABSOLUTE)
     get_filename_component(stem ${idl} NAME_WE)
-    # -typeobject: the TypeObject is what Fast DDS's DDS-SQL content filters evaluate.
+    # No -typeobject: nothing evaluates TypeObjects (the per-joint topics replaced the DDS-SQL
+    # content filters that needed them), and announcing them crashed Fast DDS 2.9's type discovery
+    # (idl/src/participant.cpp).
     set(gen ${out_dir}/${stem}.cxx ${out_dir}/${stem}.h ${out_dir}/${stem}PubSubTypes.cxx
-            ${out_dir}/${stem}PubSubTypes.h ${out_dir}/${stem}TypeObject.cxx
-            ${out_dir}/${stem}TypeObject.h)
+            ${out_dir}/${stem}PubSubTypes.h)
     add_custom_command(
       OUTPUT ${gen}
       COMMAND ${CMAKE_COMMAND} -E make_directory ${out_dir}
-      COMMAND ${JOINTNET_FASTDDSGEN} -replace -typeobject -d ${out_dir} ${idl_abs}
+      COMMAND ${JOINTNET_FASTDDSGEN} -replace -d ${out_dir} ${idl_abs}
       DEPENDS ${idl_abs}
       COMMENT "fastddsgen ${stem}.idl"
       VERBATIM)
-    list(APPEND sources ${out_dir}/${stem}.cxx ${out_dir}/${stem}PubSubTypes.cxx
-                        ${out_dir}/${stem}TypeObject.cxx)
+    list(APPEND sources ${out_dir}/${stem}.cxx ${out_dir}/${stem}PubSubTypes.cxx)
   endforeach()
   add_library(${ARG_TARGET} STATIC ${sources})
   target_include_directories(${ARG_TARGET} PUBLIC $<BUILD_INTERFACE:${out_root}>
