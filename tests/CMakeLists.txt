@@ -5,7 +5,7 @@ set(JOINTNET_SOURCE_DIR ${PROJECT_SOURCE_DIR})
 
 # jointnet_unit_test(NAME name SOURCES ... LIBS ...)
 function(jointnet_unit_test)
-  cmake_parse_arguments(ARG "" "NAME" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "RUN_SERIAL" "NAME" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock
                                             jointnet_warnings)
@@ -16,8 +16,12 @@ function(jointnet_unit_test)
   if(NOT ARG_LABELS)
     set(ARG_LABELS unit)
   endif()
+  set(serial FALSE)
+  if(ARG_RUN_SERIAL)
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(${ARG_NAME} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 300
-                       DISCOVERY_TIMEOUT 60)
+                       RUN_SERIAL ${serial} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/plant.cmake OPTIONAL)

@@ -5,5 +5,5 @@ jointnet_unit_test(NAME deploy_experiment_test SOURCES unit/deploy_experiment_te
 jointnet_unit_test(NAME deploy_report_test SOURCES unit/deploy_report_test.cpp
                    LIBS jointnet::deploy jointnet::designer)
 jointnet_unit_test(NAME deploy_run_test SOURCES integration/deploy_run_test.cpp
-                   LIBS jointnet::deploy LABELS integration)
+                   LIBS jointnet::deploy LABELS integration RUN_SERIAL)
 add_dependencies(deploy_run_test jointnet jointnet-agent jointnet-plant jointnet-designer)
