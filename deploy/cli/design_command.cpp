@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "json_util.hpp"
 #include "jointnet/designer/design.hpp"
 #include "jointnet/designer/errors.hpp"
 #include "jointnet/designer/gains_file.hpp"
@@ -18,16 +19,6 @@ namespace jointnet::cli {
 namespace {
 
 namespace jd = jointnet::designer;
-
-nlohmann::json to_json(const Eigen::MatrixXd& m) {
-  auto rows = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    auto row = nlohmann::json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    rows.push_back(row);
-  }
-  return rows;
-}
 
 void write_json(const std::string& path, const nlohmann::json& j) {
   std::ofstream f(path);

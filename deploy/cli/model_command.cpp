@@ -9,22 +9,13 @@
 #include <numbers>
 
 #include "commands.hpp"
+#include "json_util.hpp"
 #include "jointnet/plant/dynamics.hpp"
 #include "jointnet/plant/errors.hpp"
 #include "jointnet/plant/linearization.hpp"
 
 namespace jointnet::cli {
 namespace {
-
-nlohmann::json to_json(const Eigen::MatrixXd& m) {
-  auto rows = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    auto row = nlohmann::json::array();
-    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
-    rows.push_back(row);
-  }
-  return rows;
-}
 
 void print_matrix(const char* name, const Eigen::MatrixXd& m, const char* unit) {
   std::cout << name << " (" << unit << "):\n";
