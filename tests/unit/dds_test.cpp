@@ -125,6 +125,19 @@ TEST(QosProfiles, UdpOnlyAndShmOnly) {
   EXPECT_EQ(count_shm(shm), 1);
 }
 
+// The participant as created (not only the profile as parsed) is localhost-only: the QoS the
+// running DomainParticipant reports carries the profile's transports and peers.
+TEST_F(DdsTest, CreatedParticipantUsesTheLocalhostOnlyProfile) {
+  Participant p({"jointnet-test-created", 159, "", kDefaultParticipantProfile});
+  const fdds::DomainParticipantQos& qos = p.native().get_qos();
+  EXPECT_EQ(qos.name().to_string(), "jointnet-test-created");
+  EXPECT_FALSE(qos.transport().use_builtin_transports);
+  EXPECT_EQ(count_shm(qos), 1);
+  expect_loopback_udp(qos, "created participant");
+  EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
+  EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
+}
+
 TEST_F(DdsTest, ReaderWriterProfilesHaveTheDocumentedQos) {
   Participant p({"jointnet-test-qos", 160, "", kDefaultParticipantProfile});
   struct Expect {
