@@ -18,16 +18,9 @@ class InfeasibleError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// A numerical solver failed. `code()` is the solver's own return code (CSDP's easy_sdp return
-/// value 1..9, CSDP's exit status 205/206 when it called exit(), or -signal if it crashed), and
-/// the message carries the solver's own words.
-class SolverError : public std::runtime_error {
- public:
-  SolverError(const std::string& what, int code) : std::runtime_error(what), code_(code) {}
-  int code() const noexcept { return code_; }
-
- private:
-  int code_;
-};
+/// A numerical solver failed: the plant's SolverError type. `code()` is the solver's own return
+/// code (CSDP's easy_sdp return value 1..9, CSDP's exit status 205/206 when it called exit(), or
+/// -signal if it crashed), and the message carries the solver's own words.
+using SolverError = plant::SolverError;
 
 }  // namespace jointnet::designer
