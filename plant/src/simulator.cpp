@@ -165,10 +165,14 @@ SimStatus Simulator::advance(const Eigen::VectorXd& u, double duration_s) noexce
   std::memcpy(x_.data(), N_VGetArrayPointer(c.y), sizeof(double) * static_cast<std::size_t>(4 * n_));
   if (flag < 0) {
     t_ = t_reached;
-    return {flag, CVodeGetReturnFlagName(flag)};
+    return {flag, CVodeGetReturnFlagName(flag), t_reached};
   }
-  t_ = t_end;  // CV_TSTOP_RETURN lands exactly on t_end
-  return {flag, flag == CV_TSTOP_RETURN ? "CV_TSTOP_RETURN" : "CV_SUCCESS"};
+  if (t_reached != t_end) {  // the stop time makes CVODE land exactly on t_end, never past it
+    t_ = t_reached;
+    return {CV_TOO_CLOSE, "CV_TOO_CLOSE (stopped short of the sample boundary)", t_reached};
+  }
+  t_ = t_end;
+  return {flag, flag == CV_TSTOP_RETURN ? "CV_TSTOP_RETURN" : "CV_SUCCESS", t_reached};
 }
 
 SimulatorStats Simulator::current_cvode_stats() const {

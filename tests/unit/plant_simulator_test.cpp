@@ -61,10 +61,15 @@ TEST(Simulator, StopsExactlyAtEverySampleBoundary) {
   const auto m = RobotModel::load(testing::reference_yaml());
   const auto eq = linearize_at_home(m).equilibrium;
   Simulator sim(m, eq.x);
+  double t = 0.0;
   for (int k = 1; k <= 500; ++k) {
-    ASSERT_TRUE(sim.advance(chirp(eq.u, k * 1e-3), 1e-3).ok());
-    ASSERT_DOUBLE_EQ(sim.time(), [&] { double t = 0; for (int i = 0; i < k; ++i) t += 1e-3; return t; }());
+    const auto st = sim.advance(chirp(eq.u, k * 1e-3), 1e-3);
+    ASSERT_TRUE(st.ok()) << st.name;
+    t += 1e-3;
+    // The time CVODE itself reports for the state it returned is the boundary, to the bit.
+    ASSERT_EQ(st.reached_s, t) << "sample " << k;
   }
+  EXPECT_NEAR(sim.time(), 0.5, 1e-12);
   EXPECT_GT(sim.stats().reinits, 400);  // the input changed at every boundary
 }
 

@@ -41,6 +41,7 @@ struct SimulatorOptions {
 struct SimStatus {
   int flag = 0;                 ///< CVODE return flag (CV_SUCCESS = 0, CV_TSTOP_RETURN = 1, < 0 fails)
   const char* name = "CV_SUCCESS";
+  double reached_s = 0.0;       ///< the time CVODE reported for the returned state
   bool ok() const noexcept { return flag >= 0; }
 };
 
