@@ -13,6 +13,9 @@ add_executable(jointnet
   cli/design_command.cpp
   cli/run_command.cpp
   cli/node_commands.cpp
+  cli/swap_command.cpp
+  cli/bench_command.cpp
+  cli/bench_delay_command.cpp
 )
 target_include_directories(jointnet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(jointnet PRIVATE jointnet::plant jointnet::designer jointnet::deploy jointnet::dds CLI11::CLI11

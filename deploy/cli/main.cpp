@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   jointnet::cli::add_design_command(app);
   jointnet::cli::add_run_command(app);
   jointnet::cli::add_node_commands(app);
+  jointnet::cli::add_swap_command(app);
+  jointnet::cli::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
