@@ -1,9 +1,14 @@
-# jointnet::deploy: what the launcher computes from a run (metrics, percentiles), testable alone.
-add_library(jointnet_deploy src/metrics.cpp src/experiment.cpp src/process.cpp src/report.cpp)
+# jointnet::deploy: the launcher (runs an experiment as separate processes over DDS) and what it
+# computes from a run (metrics, percentiles, reports); the computations are testable alone.
+add_library(jointnet_deploy src/metrics.cpp src/experiment.cpp src/process.cpp src/report.cpp
+                            src/launcher.cpp)
 add_library(jointnet::deploy ALIAS jointnet_deploy)
 target_include_directories(jointnet_deploy PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                   $<INSTALL_INTERFACE:include>)
-target_link_libraries(jointnet_deploy PUBLIC jointnet::agents jointnet::runtime nlohmann_json::nlohmann_json PRIVATE Eigen3::Eigen yaml-cpp jointnet_warnings)
+target_link_libraries(jointnet_deploy PUBLIC jointnet::agents jointnet::runtime jointnet::dds nlohmann_json::nlohmann_json
+                                      PRIVATE jointnet::designer Eigen3::Eigen yaml-cpp jointnet_warnings)
+# The launcher finds deploy/plot/*.py in the source tree.
+target_compile_definitions(jointnet_deploy PRIVATE JOINTNET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The `jointnet` command: one executable, one subcommand per file in cli/.
 add_executable(jointnet

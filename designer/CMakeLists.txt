@@ -12,6 +12,7 @@ add_library(jointnet_designer
   src/csdp_runner.cpp
   src/lmi_design.cpp
   src/analysis.cpp
+  src/delay.cpp
   src/gains_file.cpp
   src/design.cpp
 )

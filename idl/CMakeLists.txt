@@ -6,6 +6,7 @@ add_library(jointnet::idl ALIAS jointnet_idl)
 # value types of jointnet/dds/samples.hpp. Public headers in include/jointnet/dds/.
 add_library(jointnet_dds STATIC
   src/convert.cpp
+  src/impairment.cpp
   src/participant.cpp
   src/samples.cpp
   src/shm_cleanup.cpp

@@ -85,7 +85,8 @@ std::uint64_t Notifier::wait_until(std::uint64_t seen,
 
 Participant::Participant(const ParticipantOptions& options)
     : domain_(options.domain), qos_file_(find_qos_file(options.qos_file)),
-      profile_(options.profile.empty() ? kDefaultParticipantProfile : options.profile) {
+      profile_(options.profile.empty() ? kDefaultParticipantProfile : options.profile),
+      impairment_(options.impairment) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   if (factory->load_XML_profiles_file(qos_file_.string()) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error("QoS profile file " + qos_file_.string() +

@@ -34,6 +34,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "jointnet/dds/impairment.hpp"
 #include "jointnet/dds/topics.hpp"
 
 namespace jointnet::dds {
@@ -61,6 +62,8 @@ struct ParticipantOptions {
   int domain = 0;                 ///< DDS domain id (see resolve_domain)
   std::string qos_file;           ///< profile file; empty: find_qos_file()
   std::string profile = kDefaultParticipantProfile;  ///< participant profile name in the file
+  /// Delay/jitter/loss injected into this participant's Readers (impairment.hpp); off by default.
+  ImpairmentSpec impairment;
 };
 
 /// Wakes a node's loop thread. notify() is called from DDS listener threads; the loop waits for a
@@ -102,6 +105,8 @@ class Participant {
   int domain() const noexcept { return domain_; }
   const std::filesystem::path& qos_file() const noexcept { return qos_file_; }
   const std::string& profile() const noexcept { return profile_; }
+  /// The impairment every Reader of this participant applies to the topics it selects.
+  const ImpairmentSpec& impairment() const noexcept { return impairment_; }
 
   /// The topic `name` of type `Traits` (created, and the type registered, on first use; default:
   /// the shared topic Traits::kName). Used by Writer/Reader.
@@ -125,6 +130,7 @@ class Participant {
   int domain_ = 0;
   std::filesystem::path qos_file_;
   std::string profile_;
+  ImpairmentSpec impairment_;
 };
 
 namespace detail {
@@ -240,6 +246,10 @@ class Reader {
          const std::string& profile, std::size_t capacity)
       : participant_(participant), topic_name_(topic_name), listener_(*this), notifier_(notifier),
         queue_(capacity == 0 ? 1 : capacity) {
+    if (participant.impairment().applies_to(topic_name))  // else: no line, no thread, no cost
+      impair_ = std::make_unique<DelayLine<Value>>(
+          participant.impairment(), topic_name,
+          [this](Value&& v, std::int64_t release_ns) { push(std::move(v), release_ns); });
     reader_ = participant.subscriber()->create_datareader_with_profile(
         participant.topic<Traits>(topic_name), profile, &listener_,
         eprosima::fastdds::dds::StatusMask::data_available() <<
@@ -272,6 +282,12 @@ class Reader {
   }
   /// Samples dropped because the queue was full.
   std::uint64_t overflows() const noexcept { return overflows_.load(); }
+  /// True if this reader's samples pass through an impairment DelayLine (impairment.hpp).
+  bool impaired() const noexcept { return impair_ != nullptr; }
+  /// The impairment counters (all zero when not impaired).
+  ImpairmentCounts impairment_counts() const noexcept {
+    return impair_ ? impair_->counts() : ImpairmentCounts{};
+  }
   /// Number of matched writers.
   int matched() const { return listener_.matched.get(); }
   bool wait_for_matched(int n, std::chrono::milliseconds timeout) {
@@ -288,7 +304,8 @@ class Reader {
       eprosima::fastdds::dds::SampleInfo info;
       while (reader->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
-        owner.push(from_msg(msg), monotonic_ns());
+        if (owner.impair_) owner.impair_->submit(from_msg(msg), monotonic_ns());
+        else owner.push(from_msg(msg), monotonic_ns());
       }
     }
     void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
@@ -328,6 +345,9 @@ class Reader {
   std::size_t size_ = 0;
   std::atomic<std::uint64_t> overflows_{0};
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  // Last: destroyed (its timer thread joined) first, while the queue it pushes into still exists;
+  // ~Reader deletes the DDS reader before that, so no listener submits during destruction.
+  std::unique_ptr<DelayLine<Value>> impair_;
 };
 
 /// One Writer per joint 1..n, each on its joint's own topic; write() routes a sample by its
