@@ -198,6 +198,11 @@ class Agent {
       ++status_value_.commands_published;
       const bool saturated = (c.flags & kSaturated) != 0;
       if (saturated) ++status_value_.saturated_ticks;
+      if (c.gains_version != last_command_version_) {  // the tick a version took effect
+        active_since_tick_ = c.tick;
+        last_command_version_ = c.gains_version;
+        dirty_ = true;
+      }
       if (saturated != saturated_ || c.gains_version != version_before) dirty_ = true;
       saturated_ = saturated;
     }
@@ -208,6 +213,7 @@ class Agent {
     st.joint_id = o_.joint;
     st.active_version = controller_.active_version();
     st.staged_version = controller_.staged_version();
+    st.active_since_tick = active_since_tick_;
     st.health = stopping_             ? dds::AgentHealth::kStopping
                 : fault_              ? dds::AgentHealth::kFault
                 : !controller_.has_gains() ? dds::AgentHealth::kStarting
@@ -235,6 +241,8 @@ class Agent {
   bool stopping_ = false;
   bool have_tick_ = false;
   bool have_reference_ = false;
+  std::uint32_t last_command_version_ = 0;  // gains version of the last command published
+  std::uint64_t active_since_tick_ = 0;     // tick of the first command with that version
 };
 
 }  // namespace

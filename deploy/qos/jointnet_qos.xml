@@ -25,6 +25,8 @@
         that starts (or restarts) late still gets the latest gains, reference and commit.
     status_*: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 per joint: a tool that starts late sees the
         last status of every agent.
+    swap_*: RELIABLE, VOLATILE, KEEP_LAST 8: `jointnet swap` requests and the designer's replies
+        (a restarted designer never replays an old request).
   Data sharing is OFF everywhere: user data between processes goes through the SHM transport, and
   the behaviour is the same for every type (data sharing would switch on only for plain types).
 -->
@@ -240,6 +242,30 @@
       </qos>
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+    </data_reader>
+
+    <!-- ============================== swap request / reply (issue 5) ==============================
+      RELIABLE, VOLATILE: a designer that (re)starts must never replay an old swap request, and a
+      client only wants the reply to its own request. KEEP_LAST 8: a few requests in flight. -->
+    <data_writer profile_name="swap_writer">
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+      </topic>
+    </data_writer>
+    <data_reader profile_name="swap_reader">
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
       </topic>
     </data_reader>
 

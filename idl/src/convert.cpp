@@ -72,6 +72,76 @@ void to_msg(const GainsCommitSample& v, msg::GainsCommit& m) {
   m.abort(v.abort);
 }
 
+SwapRequestSample from_msg(const msg::SwapRequest& m) {
+  SwapRequestSample v;
+  v.request_id = m.request_id();
+  v.num_joints = m.num_joints();
+  v.k = m.k();
+  v.bounds = m.bounds();
+  v.bumpless = m.bumpless();
+  v.force = m.force();
+  v.lead_ticks = m.lead_ticks();
+  v.activation_tick = m.activation_tick();
+  v.stage_timeout_ms = m.stage_timeout_ms();
+  v.client_start_ns = m.client_start_ns();
+  return v;
+}
+void to_msg(const SwapRequestSample& v, msg::SwapRequest& m) {
+  m.request_id(v.request_id);
+  m.num_joints(v.num_joints);
+  m.k(std::vector<double>(v.k.begin(), v.k.begin() + std::min<std::size_t>(v.k.size(), 640)));
+  m.bounds(std::vector<double>(v.bounds.begin(),
+                               v.bounds.begin() + std::min<std::size_t>(v.bounds.size(), 5)));
+  m.bumpless(v.bumpless);
+  m.force(v.force);
+  m.lead_ticks(v.lead_ticks);
+  m.activation_tick(v.activation_tick);
+  m.stage_timeout_ms(v.stage_timeout_ms);
+  m.client_start_ns(v.client_start_ns);
+}
+
+namespace {
+SwapOutcome outcome_from_msg(msg::SwapOutcome o) {
+  switch (o) {
+    case msg::SWAP_COMMITTED: return SwapOutcome::kCommitted;
+    case msg::SWAP_REFUSED: return SwapOutcome::kRefused;
+    case msg::SWAP_ABORTED: return SwapOutcome::kAborted;
+    case msg::SWAP_LATE: return SwapOutcome::kLate;
+    case msg::SWAP_BUSY: return SwapOutcome::kBusy;
+  }
+  return SwapOutcome::kRefused;
+}
+msg::SwapOutcome outcome_to_msg(SwapOutcome o) {
+  switch (o) {
+    case SwapOutcome::kCommitted: return msg::SWAP_COMMITTED;
+    case SwapOutcome::kRefused: return msg::SWAP_REFUSED;
+    case SwapOutcome::kAborted: return msg::SWAP_ABORTED;
+    case SwapOutcome::kLate: return msg::SWAP_LATE;
+    case SwapOutcome::kBusy: return msg::SWAP_BUSY;
+  }
+  return msg::SWAP_REFUSED;
+}
+}  // namespace
+
+SwapReplySample from_msg(const msg::SwapReply& m) {
+  SwapReplySample v;
+  v.request_id = m.request_id();
+  v.version = m.version();
+  v.outcome = outcome_from_msg(m.outcome());
+  v.activation_tick = m.activation_tick();
+  v.commit_ns = m.commit_ns();
+  v.message = m.message();
+  return v;
+}
+void to_msg(const SwapReplySample& v, msg::SwapReply& m) {
+  m.request_id(v.request_id);
+  m.version(v.version);
+  m.outcome(outcome_to_msg(v.outcome));
+  m.activation_tick(v.activation_tick);
+  m.commit_ns(v.commit_ns);
+  m.message(v.message.substr(0, std::min<std::size_t>(v.message.size(), 2048)));
+}
+
 namespace {
 ReferenceKind kind_from_msg(msg::ReferenceKind k) {
   switch (k) {
@@ -141,6 +211,7 @@ StatusSample from_msg(const msg::AgentStatus& m) {
   v.joint_id = m.joint_id();
   v.active_version = m.active_version();
   v.staged_version = m.staged_version();
+  v.active_since_tick = m.active_since_tick();
   v.last_tick = m.last_tick();
   v.health = health_from_msg(m.health());
   v.states_received = m.states_received();
@@ -157,6 +228,7 @@ void to_msg(const StatusSample& v, msg::AgentStatus& m) {
   m.joint_id(v.joint_id);
   m.active_version(v.active_version);
   m.staged_version(v.staged_version);
+  m.active_since_tick(v.active_since_tick);
   m.last_tick(v.last_tick);
   m.health(health_to_msg(v.health));
   m.states_received(v.states_received);

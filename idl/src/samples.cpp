@@ -23,4 +23,15 @@ const char* to_string(ReferenceKind kind) noexcept {
   return "unknown";
 }
 
+const char* to_string(SwapOutcome outcome) noexcept {
+  switch (outcome) {
+    case SwapOutcome::kCommitted: return "committed";
+    case SwapOutcome::kRefused: return "refused";
+    case SwapOutcome::kAborted: return "aborted";
+    case SwapOutcome::kLate: return "late";
+    case SwapOutcome::kBusy: return "busy";
+  }
+  return "unknown";
+}
+
 }  // namespace jointnet::dds

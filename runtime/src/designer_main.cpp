@@ -1,5 +1,6 @@
 // jointnet-designer [--gains FILE | design now] [--robot YAML] [--domain D] ...
-// Publishes every joint's gains (RELIABLE, TRANSIENT_LOCAL) and stays up for late agents.
+// Publishes every joint's gains (RELIABLE, TRANSIENT_LOCAL) and stays up for late agents and as
+// the coordinator of live gain swaps (`jointnet swap`; see designer_node.hpp).
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -9,7 +10,7 @@
 int main(int argc, char** argv) {
   CLI::App app{
       "jointnet-designer: publishes the joints' gains (a gains file or a fresh "
-      "decentralized LMI-LQR design) and stays up"};
+      "decentralized LMI-LQR design), stays up and coordinates live gain swaps"};
   jointnet::runtime::DesignerNodeOptions o;
   o.robot = JOINTNET_DEFAULT_ROBOT;
   app.add_option("--robot", o.robot, "robot description (YAML naming its URDF)")
@@ -28,6 +29,15 @@ int main(int argc, char** argv) {
   app.add_option("--exit-after-ack-ms", o.exit_after_ack_ms,
                  "exit 0 once every agent runs the gains (exit 2 after this long); 0: stay up")
       ->check(CLI::Range(0, 3600000));
+  app.add_option("--lead-ticks", o.default_lead_ticks,
+                 "swaps: activation tick = the loop's current tick + this many periods")
+      ->check(CLI::Range(1, 1000000))->capture_default_str();
+  app.add_option("--stage-timeout-ms", o.default_stage_timeout_ms,
+                 "swaps: every agent must report the new version staged within this, else abort")
+      ->check(CLI::Range(1, 600000))->capture_default_str();
+  app.add_option("--confirm-timeout-ms", o.confirm_timeout_ms,
+                 "swaps: after the activation tick, wait this long for every agent to confirm")
+      ->check(CLI::Range(1, 600000))->capture_default_str();
   app.add_flag("--quiet", o.quiet, "log only errors");
   CLI11_PARSE(app, argc, argv);
   try {

@@ -207,6 +207,7 @@ class PlantNode {
     const auto row = static_cast<Eigen::Index>(c.value.tick);
     if (c.value.tick >= trace_.capacity()) return;
     trace_.u(row, i) = c.value.u;
+    trace_.gains_version(row, i) = c.value.gains_version;
     trace_.reference(row, i) = c.value.reference;
     if (trace_.has_latency()) {
       trace_.agent_receive_ns(row, i) = c.value.receive_ns;

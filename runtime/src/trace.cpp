@@ -45,6 +45,7 @@ void Trace::allocate(int n, double period, std::size_t capacity, bool with_laten
   x_measured.setZero(c, 4 * n);
   reference.setConstant(c, n, kNaN);
   u.setConstant(c, n, kNaN);
+  gains_version.setZero(c, n);
   if (with_latency) {
     state_publish_ns.setZero(c, n);
     agent_receive_ns.setZero(c, n);
@@ -68,6 +69,7 @@ void Trace::shrink_to_rows() {
   x_measured.conservativeResize(r, Eigen::NoChange);
   reference.conservativeResize(r, Eigen::NoChange);
   u.conservativeResize(r, Eigen::NoChange);
+  gains_version.conservativeResize(r, Eigen::NoChange);
   if (has_latency()) {
     state_publish_ns.conservativeResize(r, Eigen::NoChange);
     agent_receive_ns.conservativeResize(r, Eigen::NoChange);
@@ -85,6 +87,7 @@ void write_trace_csv(std::ostream& out, const Trace& tr) {
     for (const char* name : kStateNames)
       for (int i = 1; i <= n; ++i) out << ',' << prefix << name << i;
   for (int i = 1; i <= n; ++i) out << ",u" << i;
+  for (int i = 1; i <= n; ++i) out << ",gv" << i;
   const bool lat = tr.has_latency();
   if (lat) {
     for (const char* name : kLatencyNames)
@@ -101,6 +104,7 @@ void write_trace_csv(std::ostream& out, const Trace& tr) {
     for (int j = 0; j < 4 * n; ++j) out << ',', put(out, tr.x_true(r, j));
     for (int j = 0; j < 4 * n; ++j) out << ',', put(out, tr.x_measured(r, j));
     for (int i = 0; i < n; ++i) out << ',', put(out, tr.u(r, i));
+    for (int i = 0; i < n; ++i) out << ',', put(out, tr.gains_version(r, i));
     if (lat) {
       for (const TickMatrixNs* m :
            {&tr.state_publish_ns, &tr.agent_receive_ns, &tr.agent_publish_ns, &tr.plant_receive_ns})
@@ -203,6 +207,7 @@ Trace read_trace_csv(const std::filesystem::path& path) {
       const std::string s = std::to_string(i + 1);
       tr.reference(r, i) = row[need("r" + s)];
       tr.u(r, i) = row[need("u" + s)];
+      if (const auto gv = col.find("gv" + s); gv != col.end()) tr.gains_version(r, i) = ints[k][gv->second];
       for (int g = 0; g < 4; ++g) {
         tr.x_true(r, g * n + i) = row[need(kStateNames[g] + s)];
         tr.x_measured(r, g * n + i) = row[need(std::string("m_") + kStateNames[g] + s)];

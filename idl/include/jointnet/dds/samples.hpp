@@ -66,6 +66,41 @@ struct GainsCommitSample {
   bool abort = false;
 };
 
+/// A live gain swap request (`jointnet swap` -> the designer node, issue 5).
+struct SwapRequestSample {
+  std::uint32_t request_id = 0;      ///< chosen by the client, echoed in the reply
+  std::uint16_t num_joints = 0;      ///< n
+  std::vector<double> k;             ///< 5n gains: joint 1's [Kp, Kd, Kpm, Kdm, Kz], then joint 2's...
+  std::vector<double> bounds;        ///< |k| bound per gain kind (5 numbers); empty: defaults
+  bool bumpless = true;              ///< reset z at the switch so that v is continuous
+  bool force = false;                ///< apply even if a closed-loop check fails
+  std::uint32_t lead_ticks = 0;      ///< activation = current tick + lead (0: node default)
+  std::uint64_t activation_tick = 0; ///< > 0: exactly this tick (lead ignored)
+  std::uint32_t stage_timeout_ms = 0;  ///< staging deadline (0: node default)
+  std::int64_t client_start_ns = 0;  ///< CLOCK_MONOTONIC ns when the client started
+};
+
+/// How a swap ended (SwapOutcome in the IDL).
+enum class SwapOutcome : std::uint8_t {
+  kCommitted,  ///< staged, committed, every agent reported it active at the activation tick
+  kRefused,    ///< a check failed: nothing was sent to any agent
+  kAborted,    ///< not every agent staged in time: aborted, no joint switched
+  kLate,       ///< committed, but an agent switched at another tick or did not confirm in time
+  kBusy        ///< another swap was in flight
+};
+/// "committed", "refused", "aborted", "late", "busy".
+const char* to_string(SwapOutcome outcome) noexcept;
+
+/// The designer node's answer to one swap request.
+struct SwapReplySample {
+  std::uint32_t request_id = 0;
+  std::uint32_t version = 0;          ///< the swap's gains version (0 if refused)
+  SwapOutcome outcome = SwapOutcome::kRefused;
+  std::uint64_t activation_tick = 0;
+  std::int64_t commit_ns = 0;         ///< designer published the commit (0: none)
+  std::string message;                ///< at most 2048 characters on the wire
+};
+
 /// Reference trajectory kinds; see JointReference in idl/jointnet.idl for r(k).
 enum class ReferenceKind : std::uint8_t { kHold, kStep, kSine, kCosine };
 
@@ -89,6 +124,7 @@ struct StatusSample {
   std::uint16_t joint_id = 0;
   std::uint32_t active_version = 0;
   std::uint32_t staged_version = 0;
+  std::uint64_t active_since_tick = 0;  ///< the tick at which active_version took effect
   std::uint64_t last_tick = 0;
   AgentHealth health = AgentHealth::kStarting;
   std::uint64_t states_received = 0;

@@ -24,6 +24,10 @@ GainsCommitSample from_msg(const msg::GainsCommit& m);
 void to_msg(const GainsCommitSample& v, msg::GainsCommit& m);
 ReferenceSample from_msg(const msg::JointReference& m);
 void to_msg(const ReferenceSample& v, msg::JointReference& m);
+SwapRequestSample from_msg(const msg::SwapRequest& m);
+void to_msg(const SwapRequestSample& v, msg::SwapRequest& m);
+SwapReplySample from_msg(const msg::SwapReply& m);
+void to_msg(const SwapReplySample& v, msg::SwapReply& m);
 StatusSample from_msg(const msg::AgentStatus& m);
 void to_msg(const StatusSample& v, msg::AgentStatus& m);
 
@@ -92,6 +96,26 @@ struct StatusTopic {
   static constexpr const char* kWriterProfile = "status_writer";
   static constexpr const char* kReaderProfile = "status_reader";
   static constexpr bool kKeyed = true;
+};
+
+/// Swap requests and replies (`jointnet swap` <-> the designer node): shared, not keyed, VOLATILE.
+struct SwapRequestTopic {
+  using Msg = msg::SwapRequest;
+  using PubSub = msg::SwapRequestPubSubType;
+  using Value = SwapRequestSample;
+  static constexpr const char* kName = "jointnet/swap/request";
+  static constexpr const char* kWriterProfile = "swap_writer";
+  static constexpr const char* kReaderProfile = "swap_reader";
+  static constexpr bool kKeyed = false;
+};
+struct SwapReplyTopic {
+  using Msg = msg::SwapReply;
+  using PubSub = msg::SwapReplyPubSubType;
+  using Value = SwapReplySample;
+  static constexpr const char* kName = "jointnet/swap/reply";
+  static constexpr const char* kWriterProfile = "swap_writer";
+  static constexpr const char* kReaderProfile = "swap_reader";
+  static constexpr bool kKeyed = false;
 };
 
 /// Joint `joint_id`'s own DDS topic of `Traits`: "jointnet/j<joint_id>/<Traits::kJointSuffix>".

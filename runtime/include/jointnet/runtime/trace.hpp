@@ -26,6 +26,9 @@ struct Trace {
   TickMatrix x_measured;            ///< rows × 4n, the same as the sensors read it
   TickMatrix reference;             ///< rows × n, r_i(k) (rad); NaN if unknown (no command)
   TickMatrix u;  ///< rows × n, u_i(k) (V) of joint i's command of tick k; NaN if none
+  /// rows × n, the gains version that computed joint i's command of tick k (issue 5: the active
+  /// version per joint per tick); 0 if none (no command, or no gains active).
+  TickMatrixNs gains_version;
   /// Realtime only (empty otherwise): CLOCK_MONOTONIC ns per row and joint; 0 if unknown.
   TickMatrixNs state_publish_ns;  ///< plant published state k
   TickMatrixNs agent_receive_ns;  ///< agent received it
@@ -51,6 +54,7 @@ struct Trace {
 
 /// Writes the trace as CSV: header
 ///   tick,t,r1..rn,q1..qn,qd1..qdn,th1..thn,thd1..thdn,m_q1..,m_qd1..,m_th1..,m_thd1..,u1..un
+/// then gv1..gvn (gains version per joint; read_trace_csv takes traces without them as 0),
 /// then, with latency, state_pub_ns1..n,agent_rx_ns1..n,agent_tx_ns1..n,plant_rx_ns1..n,
 /// apply_offset_s1..n. Numbers are written in the shortest form that reads back to the same
 /// double (std::to_chars), so a trace round-trips bit for bit.
