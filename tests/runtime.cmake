@@ -17,7 +17,7 @@ jointnet_dds: $<TARGET_PROPERTY:jointnet_dds,LINK_LIBRARIES>;$<TARGET_PROPERTY:j
 jointnet_idl: $<TARGET_PROPERTY:jointnet_idl,LINK_LIBRARIES>;$<TARGET_PROPERTY:jointnet_idl,INTERFACE_LINK_LIBRARIES>
 ")
 jointnet_unit_test(NAME agent_integration_test SOURCES ${_rt}/integration/agent_integration_test.cpp
-                   LIBS jointnet::dds jointnet::agents LABELS integration)
+                   LIBS jointnet::dds jointnet::agents jointnet::deploy LABELS integration)
 add_dependencies(agent_integration_test jointnet-agent jointnet-pingpong)
 target_compile_definitions(agent_integration_test PRIVATE
   JOINTNET_AGENT_EXE="$<TARGET_FILE:jointnet-agent>"

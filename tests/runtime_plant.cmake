@@ -8,7 +8,7 @@ target_include_directories(runtime_closed_loop_test PRIVATE ${_rp}/integration)
 
 jointnet_unit_test(NAME runtime_plant_integration_test
                    SOURCES ${_rp}/integration/runtime_plant_integration_test.cpp
-                   LIBS jointnet::runtime jointnet::designer jointnet::dds nlohmann_json::nlohmann_json
+                   LIBS jointnet::runtime jointnet::designer jointnet::dds jointnet::deploy nlohmann_json::nlohmann_json
                    LABELS integration)
 target_include_directories(runtime_plant_integration_test PRIVATE ${_rp}/integration)
 add_dependencies(runtime_plant_integration_test jointnet-plant jointnet-agent jointnet-designer)

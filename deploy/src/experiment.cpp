@@ -238,4 +238,23 @@ Experiment load_experiment(const std::filesystem::path& f, int n, double T) {
   return e;
 }
 
+dds::ReferenceSample reference_sample(const agents::ReferenceSpec& spec, std::uint16_t joint,
+                                      std::uint32_t version) {
+  dds::ReferenceSample s;
+  s.joint_id = joint;
+  s.version = version;
+  switch (spec.kind) {
+    case agents::ReferenceKind::kHold: s.kind = dds::ReferenceKind::kHold; break;
+    case agents::ReferenceKind::kStep: s.kind = dds::ReferenceKind::kStep; break;
+    case agents::ReferenceKind::kSine: s.kind = dds::ReferenceKind::kSine; break;
+    case agents::ReferenceKind::kCosine: s.kind = dds::ReferenceKind::kCosine; break;
+  }
+  s.amplitude_rad = spec.amplitude_rad;
+  s.frequency_hz = spec.frequency_hz;
+  s.offset_rad = spec.offset_rad;
+  s.period_s = spec.period_s;
+  s.start_tick = spec.start_tick;
+  return s;
+}
+
 }  // namespace jointnet::deploy

@@ -19,7 +19,7 @@ namespace jointnet::deploy {
 ChildProcess::ChildProcess(std::string name, const std::vector<std::string>& argv,
                            const std::filesystem::path& log_path,
                            const std::filesystem::path& stdout_path)
-    : name_(std::move(name)), log_(log_path) {
+    : name_(std::move(name)), log_(log_path), stdout_(stdout_path.empty() ? log_path : stdout_path) {
   if (argv.empty()) throw std::runtime_error("ChildProcess " + name_ + ": empty command");
   if (::access(argv[0].c_str(), X_OK) != 0) {
     throw std::runtime_error("cannot start " + name_ + ": " + argv[0] + " is not executable (" +
@@ -91,6 +91,27 @@ int ChildProcess::stop(std::chrono::milliseconds grace) {
     wait_for(std::chrono::milliseconds(2000));
   }
   return status_.value_or(-1);
+}
+
+void ChildProcess::signal(int sig) {
+  if (!poll()) ::kill(-pid_, sig);
+}
+
+std::string ChildProcess::log() const {
+  std::ifstream in(log_);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool ChildProcess::wait_for_log(const std::string& text, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    const bool ended = poll().has_value();  // before reading, so nothing written is missed
+    if (log().find(text) != std::string::npos) return true;
+    if (ended || std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling a file, bounded
+  }
 }
 
 std::string ChildProcess::log_tail(int max_lines) const {

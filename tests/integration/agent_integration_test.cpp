@@ -1,10 +1,6 @@
 // Integration tests of jointnet-agent over real DDS on loopback: real agent processes (each in its
 // own process group), a test participant that plays plant + designer through jointnet::dds, own
 // domain ids per test, waits with deadlines, SIGTERM shutdown checked, /dev/shm cleaned.
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
@@ -27,9 +23,8 @@
 
 #include "jointnet/agents/joint_controller.hpp"
 #include "jointnet/dds/participant.hpp"
+#include "jointnet/deploy/process.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
-
-extern char** environ;
 
 namespace jointnet {
 namespace {
@@ -48,62 +43,23 @@ std::string read_file(const std::string& path) {
 }
 
 /// One jointnet-agent process in its own process group, stderr to a log file.
-class AgentProcess {
+class AgentProcess : public deploy::ChildProcess {
  public:
-  AgentProcess(int joint, int domain, std::vector<std::string> extra = {}) {
-    log_ = ::testing::TempDir() + "/jointnet_agent_" + std::to_string(domain) + "_" +
-           std::to_string(joint) + ".log";
+  AgentProcess(int joint, int domain, const std::vector<std::string>& extra = {})
+      : ChildProcess("agent " + std::to_string(joint), command(joint, domain, extra),
+                     ::testing::TempDir() + "/jointnet_agent_" + std::to_string(domain) + "_" +
+                         std::to_string(joint) + ".log") {}
+  bool started() const { return pid() > 0; }
+
+ private:
+  static std::vector<std::string> command(int joint, int domain,
+                                          const std::vector<std::string>& extra) {
     std::vector<std::string> args = {JOINTNET_AGENT_EXE, "--joint", std::to_string(joint),
                                      "--domain", std::to_string(domain), "--status-period-ms",
                                      "50"};
     args.insert(args.end(), extra.begin(), extra.end());
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 2, log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-    posix_spawnattr_t attr;
-    posix_spawnattr_init(&attr);
-    posix_spawnattr_setpgroup(&attr, 0);
-    sigset_t none;
-    sigemptyset(&none);
-    posix_spawnattr_setsigmask(&attr, &none);
-    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK);
-    if (posix_spawn(&pid_, JOINTNET_AGENT_EXE, &fa, &attr, argv.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&fa);
-    posix_spawnattr_destroy(&attr);
+    return args;
   }
-  ~AgentProcess() { stop(); }
-  /// SIGTERM, wait up to 10 s (then SIGKILL the group). Returns the exit status (-1 if killed).
-  int stop() {
-    if (pid_ <= 0) return exit_code_;
-    kill(-pid_, SIGTERM);
-    const auto deadline = std::chrono::steady_clock::now() + 10s;
-    int status = 0;
-    for (;;) {
-      const pid_t r = waitpid(pid_, &status, WNOHANG);
-      if (r == pid_) break;
-      if (std::chrono::steady_clock::now() > deadline) {
-        kill(-pid_, SIGKILL);
-        waitpid(pid_, &status, 0);
-        pid_ = -1;
-        return exit_code_ = -1;
-      }
-      std::this_thread::sleep_for(5ms);  // polling the child's exit, bounded by the deadline
-    }
-    pid_ = -1;
-    exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return exit_code_;
-  }
-  bool started() const { return pid_ > 0; }
-  std::string log() const { return read_file(log_); }
-
- private:
-  pid_t pid_ = -1;
-  int exit_code_ = -1;
-  std::string log_;
 };
 
 /// The test's own participant: plant + designer + status monitor, on the per-joint topics of

@@ -2,11 +2,7 @@
 // process in its own process group, /dev/shm cleaned): lockstep equals the in-process closed loop
 // tick by tick; the lockstep and discovery timeouts fail loudly naming what is missing; a short
 // realtime run reports latencies; SIGTERM stops the plant cleanly with its trace written.
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -22,12 +18,12 @@
 
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
+#include "jointnet/deploy/experiment.hpp"
+#include "jointnet/deploy/process.hpp"
 #include "jointnet/designer/gains_file.hpp"
 #include "jointnet/runtime/closed_loop.hpp"
 #include "jointnet/runtime/trace.hpp"
 #include "runtime_test_support.hpp"
-
-extern char** environ;
 
 namespace jointnet {
 namespace {
@@ -46,121 +42,42 @@ std::string slurp(const std::string& path) {
   return ss.str();
 }
 
-/// A child process in its own process group; stdout and stderr to files.
-class Process {
- public:
-  Process(std::vector<std::string> args, const std::string& name) {
-    out_ = ::testing::TempDir() + "/" + name + ".out";
-    err_ = ::testing::TempDir() + "/" + name + ".log";
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawnattr_t attr;
-    posix_spawnattr_init(&attr);
-    posix_spawnattr_setpgroup(&attr, 0);
-    sigset_t none;
-    sigemptyset(&none);
-    posix_spawnattr_setsigmask(&attr, &none);
-    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK);
-    if (posix_spawn(&pid_, args[0].c_str(), &fa, &attr, argv.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&fa);
-    posix_spawnattr_destroy(&attr);
-  }
-  ~Process() { stop(); }
-  Process(const Process&) = delete;
-  Process& operator=(const Process&) = delete;
+using deploy::ChildProcess;
 
-  /// Waits for the exit (up to `timeout`, then SIGKILLs the group). Exit status, -1 if killed.
-  int wait(std::chrono::milliseconds timeout) {
-    if (pid_ <= 0) return code_;
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    int status = 0;
-    for (;;) {
-      if (waitpid(pid_, &status, WNOHANG) == pid_) break;
-      if (std::chrono::steady_clock::now() > deadline) {
-        kill(-pid_, SIGKILL);
-        waitpid(pid_, &status, 0);
-        pid_ = -1;
-        return code_ = -1;
-      }
-      std::this_thread::sleep_for(5ms);  // polling the child's exit, bounded by the deadline
-    }
-    pid_ = -1;
-    return code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-  void signal(int sig) {
-    if (pid_ > 0) kill(-pid_, sig);
-  }
-  /// SIGTERM and wait up to 10 s.
-  int stop() {
-    signal(SIGTERM);
-    return wait(10s);
-  }
-  bool started() const { return pid_ > 0; }
-  std::string out() const { return slurp(out_); }
-  std::string log() const { return slurp(err_); }
-  /// Waits until the stderr log contains `text` (or the process exits, or `timeout`).
-  bool wait_log(const std::string& text, std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline) {
-      if (log().find(text) != std::string::npos) return true;
-      int status = 0;
-      if (pid_ > 0 && waitpid(pid_, &status, WNOHANG) == pid_) {  // it ended
-        pid_ = -1;
-        code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-        signal_ = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
-        return log().find(text) != std::string::npos;
-      }
-      std::this_thread::sleep_for(10ms);  // polling a file, bounded by the deadline
-    }
-    return false;
-  }
+/// A child process in its own process group; stdout and stderr to files in the test's temp dir.
+std::unique_ptr<ChildProcess> spawn(const std::vector<std::string>& args, const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/";
+  return std::make_unique<ChildProcess>(name, args, dir + name + ".log", dir + name + ".out");
+}
 
-  /// How it ended, for messages: "running", "exit N" or "signal N".
-  std::string how() const {
-    if (pid_ > 0) return "running";
-    return signal_ != 0 ? "signal " + std::to_string(signal_) : "exit " + std::to_string(code_);
-  }
+/// Waits for the exit (up to `timeout`, then stops the group). The exit status, -1 on timeout.
+int wait(ChildProcess& p, std::chrono::milliseconds timeout) {
+  if (auto rc = p.wait_for(timeout)) return *rc;
+  p.stop();
+  return -1;
+}
 
- private:
-  pid_t pid_ = -1;
-  int code_ = -1;
-  int signal_ = 0;
-  std::string out_, err_;
-};
+/// How it ended, for messages: "running" or "status N" (128 + signal for a signal).
+std::string how(ChildProcess& p) {
+  const auto rc = p.poll();
+  return rc ? "status " + std::to_string(*rc) : std::string("running");
+}
 
-std::unique_ptr<Process> start_agent(int joint, int domain) {
-  return std::make_unique<Process>(
+std::unique_ptr<ChildProcess> start_agent(int joint, int domain) {
+  return spawn(
       std::vector<std::string>{JOINTNET_AGENT_EXE, "--joint", std::to_string(joint), "--domain",
                                std::to_string(domain), "--status-period-ms", "50"},
       "runtime_agent_" + std::to_string(domain) + "_" + std::to_string(joint));
 }
 
-std::unique_ptr<Process> start_plant(int domain, std::vector<std::string> extra,
+std::unique_ptr<ChildProcess> start_plant(int domain, std::vector<std::string> extra,
                                      const std::string& name) {
   std::vector<std::string> args = {JOINTNET_PLANT_EXE, "--robot", kArm, "--domain",
                                    std::to_string(domain)};
   args.insert(args.end(), extra.begin(), extra.end());
-  return std::make_unique<Process>(args, name);
+  return spawn(args, name);
 }
 
-dds::ReferenceKind to_dds(agents::ReferenceKind k) {
-  switch (k) {
-    case agents::ReferenceKind::kStep:
-      return dds::ReferenceKind::kStep;
-    case agents::ReferenceKind::kSine:
-      return dds::ReferenceKind::kSine;
-    case agents::ReferenceKind::kCosine:
-      return dds::ReferenceKind::kCosine;
-    case agents::ReferenceKind::kHold:
-      break;
-  }
-  return dds::ReferenceKind::kHold;
-}
 
 /// The test's participant: publishes references and gains (as the launcher and designer would)
 /// and watches the agents' status, on the per-joint topics of joints 1..joints.
@@ -201,15 +118,8 @@ struct Harness {
     ASSERT_TRUE(gains.wait_for_every_joint(20s)) << "agents' gains readers not matched";
     for (int i = 0; i < n; ++i) {
       const auto& r = refs[static_cast<std::size_t>(i)];
-      dds::ReferenceSample s;
-      s.joint_id = static_cast<std::uint16_t>(i + 1);
-      s.version = r.version;
-      s.kind = to_dds(r.kind);
-      s.amplitude_rad = r.amplitude_rad;
-      s.frequency_hz = r.frequency_hz;
-      s.offset_rad = r.offset_rad;
-      s.period_s = r.period_s;
-      s.start_tick = r.start_tick;
+      const dds::ReferenceSample s =
+          deploy::reference_sample(r, static_cast<std::uint16_t>(i + 1), r.version);
       ASSERT_TRUE(references.write(s));
     }
     ASSERT_TRUE(wait_all(
@@ -254,13 +164,12 @@ TEST_F(RuntimePlant, LockstepOverDdsEqualsTheInProcessLoopTickByTick) {
   // sensors, so the comparison covers the sensor model too.
   const auto refs = step_references(n, -1, 10.0 * kDeg, 50, robot.sample_period_s());
 
-  std::vector<std::unique_ptr<Process>> agents;
+  std::vector<std::unique_ptr<ChildProcess>> agents;
   for (int i = 1; i <= n; ++i) agents.push_back(start_agent(i, kDomain));
-  for (auto& a : agents) ASSERT_TRUE(a->started());
   Harness h(kDomain);
   h.configure(design.gains, refs);
   if (HasFatalFailure()) {
-    for (auto& a : agents) ADD_FAILURE() << "agent " << a->how() << ": " << a->log();
+    for (auto& a : agents) ADD_FAILURE() << "agent " << how(*a) << ": " << a->log();
     return;
   }
 
@@ -270,9 +179,9 @@ TEST_F(RuntimePlant, LockstepOverDdsEqualsTheInProcessLoopTickByTick) {
                            {"--mode", "lockstep", "--duration", "2", "--trace", trace_path,
                             "--lockstep-timeout-ms", "5000", "--require-gains", "--quiet"},
                            "runtime_plant_lockstep");
-  const int rc = plant->wait(180s);
+  const int rc = wait(*plant, 180s);
   ASSERT_EQ(rc, 0) << plant->log();
-  const auto summary = nlohmann::json::parse(plant->out());
+  const auto summary = nlohmann::json::parse(slurp(plant->stdout_path()));
   EXPECT_EQ(summary["ticks"], 2000);
   EXPECT_EQ(summary["stale_commands"], 0);
 
@@ -319,7 +228,7 @@ TEST_F(RuntimePlant, LockstepTimeoutFailsNamingTheMissingJoint) {
   const int n = robot.num_joints();
   // Agents for joints 1..n-1 only; the test's participant stands in for joint n's reader/writer
   // on joint n's topics (so discovery completes) but never answers.
-  std::vector<std::unique_ptr<Process>> agents;
+  std::vector<std::unique_ptr<ChildProcess>> agents;
   for (int i = 1; i < n; ++i) agents.push_back(start_agent(i, kDomain));
   dds::Participant p(
       {"jointnet-runtime-test-silent", kDomain, "", dds::kDefaultParticipantProfile});
@@ -342,13 +251,13 @@ TEST_F(RuntimePlant, LockstepTimeoutFailsNamingTheMissingJoint) {
   bogus.joint_id = static_cast<std::uint16_t>(n);
   bogus.tick = 5;
   ASSERT_TRUE(silent.write(bogus));
-  const int rc = plant->wait(60s);
+  const int rc = wait(*plant, 60s);
   const std::string log = plant->log();
   EXPECT_EQ(rc, 3) << log;
   EXPECT_NE(log.find("lockstep timeout"), std::string::npos) << log;
   EXPECT_NE(log.find("joint(s) " + std::to_string(n) + " "), std::string::npos) << log;
   EXPECT_NE(log.find("ignored a command for joint 9"), std::string::npos) << log;
-  const auto summary = nlohmann::json::parse(plant->out());
+  const auto summary = nlohmann::json::parse(slurp(plant->stdout_path()));
   EXPECT_EQ(summary["exit_code"], 3);
   EXPECT_EQ(summary["foreign_commands"], 1);
   EXPECT_EQ(summary["stale_commands"], 1);
@@ -359,7 +268,7 @@ TEST_F(RuntimePlant, LockstepTimeoutFailsNamingTheMissingJoint) {
 TEST_F(RuntimePlant, DiscoveryTimeoutFailsWithAClearMessage) {
   constexpr int kDomain = 183;
   auto plant = start_plant(kDomain, {"--discovery-timeout-ms", "800"}, "runtime_plant_alone");
-  const int rc = plant->wait(30s);
+  const int rc = wait(*plant, 30s);
   const std::string log = plant->log();
   EXPECT_EQ(rc, 2) << log;
   EXPECT_NE(log.find("0 of 4 state readers"), std::string::npos) << log;
@@ -372,12 +281,12 @@ TEST_F(RuntimePlant, RealtimeRunReportsLatencyAndStopsCleanlyOnSigterm) {
   const int n = robot.num_joints();
   const auto& design = arm_design();
   const auto refs = step_references(n, 0, 1.0 * kDeg, 100, robot.sample_period_s());
-  std::vector<std::unique_ptr<Process>> agents;
+  std::vector<std::unique_ptr<ChildProcess>> agents;
   for (int i = 1; i <= n; ++i) agents.push_back(start_agent(i, kDomain));
   Harness h(kDomain);
   h.configure(design.gains, refs);
   if (HasFatalFailure()) {
-    for (auto& a : agents) ADD_FAILURE() << "agent " << a->how() << ": " << a->log();
+    for (auto& a : agents) ADD_FAILURE() << "agent " << how(*a) << ": " << a->log();
     return;
   }
 
@@ -386,8 +295,8 @@ TEST_F(RuntimePlant, RealtimeRunReportsLatencyAndStopsCleanlyOnSigterm) {
   auto plant = start_plant(
       kDomain, {"--mode", "realtime", "--duration", "1", "--trace", trace_path, "--quiet"},
       "runtime_plant_realtime");
-  ASSERT_EQ(plant->wait(60s), 0) << plant->log();
-  const auto s = nlohmann::json::parse(plant->out());
+  ASSERT_EQ(wait(*plant, 60s), 0) << plant->log();
+  const auto s = nlohmann::json::parse(slurp(plant->stdout_path()));
   std::printf("[ realtime 1 s ] %s\n", s.dump().c_str());
   EXPECT_EQ(s["ticks"], 1000);
   const auto& lat = s["latency_us"];
@@ -411,17 +320,17 @@ TEST_F(RuntimePlant, RealtimeRunReportsLatencyAndStopsCleanlyOnSigterm) {
   auto longer =
       start_plant(kDomain, {"--mode", "realtime", "--duration", "60", "--trace", part_path},
                   "runtime_plant_sigterm");
-  ASSERT_TRUE(longer->wait_log("running", 30s)) << longer->how() << "\n" << longer->log();
+  ASSERT_TRUE(longer->wait_for_log("running", 30s)) << how(*longer) << "\n" << longer->log();
   {  // wait until it has run a few ticks (joint 1's state of tick >= 10)
     const auto deadline = std::chrono::steady_clock::now() + 30s;
     dds::Received<dds::StateSample> st;
     bool ticking = false;
     while (!ticking && std::chrono::steady_clock::now() < deadline)
       ticking = watch.take_wait(st, 1s) && st.value.tick >= 10;
-    ASSERT_TRUE(ticking) << longer->how() << "\n" << longer->log();
+    ASSERT_TRUE(ticking) << how(*longer) << "\n" << longer->log();
   }
   longer->signal(SIGTERM);
-  EXPECT_EQ(longer->wait(10s), 130) << longer->log();
+  EXPECT_EQ(wait(*longer, 10s), 130) << longer->log();
   EXPECT_NE(longer->log().find("interrupted by signal"), std::string::npos) << longer->log();
   const auto partial = runtime::read_trace_csv(part_path);
   EXPECT_GT(partial.rows, 0u);
@@ -439,25 +348,26 @@ TEST_F(RuntimePlant, DesignerNodeGainsFileReachesLateAgents) {
   designer::write_gains_yaml(file, set);
 
   // The designer starts first; the agents join later and still get the gains (TRANSIENT_LOCAL).
-  Process designer_node({JOINTNET_DESIGNER_EXE, "--robot", kArm, "--gains", file, "--domain",
-                         std::to_string(kDomain), "--version", "3", "--exit-after-ack-ms", "60000"},
-                        "runtime_designer_node");
-  ASSERT_TRUE(designer_node.wait_log("published gains v3", 30s)) << designer_node.log();
-  std::vector<std::unique_ptr<Process>> agents;
+  auto designer_node =
+      spawn({JOINTNET_DESIGNER_EXE, "--robot", kArm, "--gains", file, "--domain",
+             std::to_string(kDomain), "--version", "3", "--exit-after-ack-ms", "60000"},
+            "runtime_designer_node");
+  ASSERT_TRUE(designer_node->wait_for_log("published gains v3", 30s)) << designer_node->log();
+  std::vector<std::unique_ptr<ChildProcess>> agents;
   for (int i = 1; i <= n; ++i) agents.push_back(start_agent(i, kDomain));
-  EXPECT_EQ(designer_node.wait(90s), 0) << designer_node.log();
-  EXPECT_NE(designer_node.log().find("(4/4)"), std::string::npos) << designer_node.log();
+  EXPECT_EQ(wait(*designer_node, 90s), 0) << designer_node->log();
+  EXPECT_NE(designer_node->log().find("(4/4)"), std::string::npos) << designer_node->log();
   Harness h(kDomain);
   EXPECT_TRUE(h.wait_all(
       n, [](const dds::StatusSample& s) { return s.active_version == 3; }, 20s));
   for (auto& a : agents) EXPECT_EQ(a->stop(), 0) << a->log();
 
   // A missing gains file: exit 1, the file named.
-  Process bad({JOINTNET_DESIGNER_EXE, "--robot", kArm, "--gains", "/nonexistent/gains.yaml",
-               "--domain", std::to_string(kDomain)},
-              "runtime_designer_bad");
-  EXPECT_EQ(bad.wait(30s), 1);
-  EXPECT_NE(bad.log().find("/nonexistent/gains.yaml"), std::string::npos) << bad.log();
+  auto bad = spawn({JOINTNET_DESIGNER_EXE, "--robot", kArm, "--gains", "/nonexistent/gains.yaml",
+                    "--domain", std::to_string(kDomain)},
+                   "runtime_designer_bad");
+  EXPECT_EQ(wait(*bad, 30s), 1);
+  EXPECT_NE(bad->log().find("/nonexistent/gains.yaml"), std::string::npos) << bad->log();
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "jointnet/agents/reference.hpp"
+#include "jointnet/dds/samples.hpp"
 
 namespace jointnet::deploy {
 
@@ -62,5 +63,9 @@ Experiment make_experiment(const std::string& name, int num_joints, double perio
 /// input (unknown fields or kinds, a joint out of range, non-finite numbers, windows outside the
 /// phase, a sine without a frequency, ...).
 Experiment load_experiment(const std::filesystem::path& yaml, int num_joints, double period_s);
+
+/// The reference sample that carries `spec` to agent `joint` (1..n) as version `version`.
+dds::ReferenceSample reference_sample(const agents::ReferenceSpec& spec, std::uint16_t joint,
+                                      std::uint32_t version);
 
 }  // namespace jointnet::deploy

@@ -26,6 +26,8 @@ class ChildProcess {
   const std::string& name() const { return name_; }
   pid_t pid() const { return pid_; }
   const std::filesystem::path& log_path() const { return log_; }
+  /// Where its stdout goes (the log unless a separate file was given).
+  const std::filesystem::path& stdout_path() const { return stdout_; }
 
   /// Non-blocking: the exit status if it has ended (exit code, or 128 + signal).
   std::optional<int> poll();
@@ -33,13 +35,21 @@ class ChildProcess {
   std::optional<int> wait_for(std::chrono::milliseconds timeout);
   /// SIGTERM to the group, then SIGKILL after `grace`. Returns the exit status.
   int stop(std::chrono::milliseconds grace = std::chrono::milliseconds(3000));
+  /// Sends `sig` to its process group (if still running).
+  void signal(int sig);
   /// The last `max_lines` lines of the log.
   std::string log_tail(int max_lines = 15) const;
+  /// The whole log (stderr) as written so far.
+  std::string log() const;
+  /// Waits until the log contains `text`: true if it does (also when the process has ended, if
+  /// the text is there), false after `timeout` or when it ended without it.
+  bool wait_for_log(const std::string& text, std::chrono::milliseconds timeout);
 
  private:
   std::string name_;
   pid_t pid_ = -1;
   std::filesystem::path log_;
+  std::filesystem::path stdout_;
   std::optional<int> status_;
 };
 
