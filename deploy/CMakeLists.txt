@@ -1,6 +1,6 @@
 # jointnet::deploy: the launcher (runs an experiment as separate processes over DDS) and what it
 # computes from a run (metrics, percentiles, reports); the computations are testable alone.
-add_library(jointnet_deploy src/metrics.cpp src/experiment.cpp src/process.cpp src/report.cpp
+add_library(jointnet_deploy src/metrics.cpp src/latency.cpp src/experiment.cpp src/process.cpp src/report.cpp
                             src/launcher.cpp)
 add_library(jointnet::deploy ALIAS jointnet_deploy)
 target_include_directories(jointnet_deploy PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

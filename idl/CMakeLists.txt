@@ -8,6 +8,7 @@ add_library(jointnet_dds STATIC
   src/convert.cpp
   src/impairment.cpp
   src/participant.cpp
+  src/realtime.cpp
   src/samples.cpp
   src/shm_cleanup.cpp
   src/shutdown.cpp

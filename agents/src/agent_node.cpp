@@ -249,6 +249,9 @@ class Agent {
 
 int run_agent(const AgentOptions& options, dds::Notifier& wake,
               const dds::ShutdownSignal& shutdown) {
+  const dds::RealtimeReport rt = dds::apply_realtime(options.realtime);
+  if (!rt.items.empty())
+    std::fprintf(stderr, "[jointnet-agent %u] %s\n", options.joint, rt.describe().c_str());
   Agent agent(options, wake);
   return agent.run(shutdown);
 }

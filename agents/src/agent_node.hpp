@@ -5,6 +5,7 @@
 #include <string>
 
 #include "jointnet/dds/participant.hpp"
+#include "jointnet/dds/realtime.hpp"
 #include "jointnet/dds/shutdown.hpp"
 
 namespace jointnet::agents {
@@ -17,6 +18,7 @@ struct AgentOptions {
   int status_period_ms = 100;      // periodic AgentStatus (also sent on every change)
   int test_delay_us = 0;           // test hook: extra busy compute time per tick
   bool quiet = false;              // no per-event log lines (errors are still logged)
+  dds::RealtimeOptions realtime;   // applied by run_agent before any DDS thread; outcome logged
 };
 
 /// Runs the agent until `stop` fires (SIGINT/SIGTERM via dds::ShutdownSignal). Returns the exit

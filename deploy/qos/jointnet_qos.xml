@@ -27,8 +27,25 @@
         last status of every agent.
     swap_*: RELIABLE, VOLATILE, KEEP_LAST 8: `jointnet swap` requests and the designer's replies
         (a restarted designer never replays an old request).
-  Data sharing is OFF everywhere: user data between processes goes through the SHM transport, and
-  the behaviour is the same for every type (data sharing would switch on only for plain types).
+  Data sharing is OFF in all of the above: user data between processes goes through the SHM
+  transport, and the behaviour is the same for every type (data sharing would switch on only for
+  plain types).
+
+  Loop variants (the per-tick state and command topics only; `jointnet bench latency` and
+  $JOINTNET_QOS_VARIANT / --qos-variant select them; see Participant::endpoint_profile). With a
+  variant V set, the state and command readers/writers use loop_writer.V / loop_reader.V instead of
+  state_* / command_* (the other topics keep their profiles). Without a variant (or V = reliable)
+  nothing changes. Every participant of a run must use the same variant: a RELIABLE reader does
+  not match a BEST_EFFORT writer.
+    best_effort              BEST_EFFORT, otherwise as state_* / command_*.
+    datasharing              RELIABLE with data sharing ON (JointState and JointCommand are plain,
+                             fixed-size types; creation fails loudly if data sharing is impossible).
+                             Fast DDS 2.9 refuses data sharing for keyed types, so with a data-sharing
+                             variant the loop types are registered without their key (one joint per
+                             topic: the key carries nothing there; see Participant::loop_unkeyed_).
+    datasharing_best_effort  BEST_EFFORT with data sharing ON.
+  The transports of `jointnet bench latency --transport`: shm = participant shm_only, udp =
+  udp_only, datasharing = shm_only (discovery) + a datasharing* variant (data).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -289,6 +306,74 @@
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
+    </data_reader>
+
+    <!-- ============================== loop variants (state / command) ============================== -->
+    <data_writer profile_name="loop_writer.best_effort">
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+      </topic>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="loop_reader.best_effort">
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+      </topic>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <data_writer profile_name="loop_writer.datasharing">
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>ON</kind></data_sharing>
+      </qos>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+      </topic>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="loop_reader.datasharing">
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>ON</kind></data_sharing>
+      </qos>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+      </topic>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <data_writer profile_name="loop_writer.datasharing_best_effort">
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>ON</kind></data_sharing>
+      </qos>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+      </topic>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="loop_reader.datasharing_best_effort">
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>ON</kind></data_sharing>
+      </qos>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+      </topic>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
   </profiles>
 </dds>

@@ -158,11 +158,11 @@ class Conductor {
   std::vector<std::unique_ptr<dds::Reader<dds::StatusTopic>>> status_;
 };
 
+/// The node applies --rt-priority itself (jointnet/dds/realtime.hpp: SCHED_FIFO before its DDS
+/// threads exist, reported in its log and the plant's JSON, not fatal when refused).
 std::vector<std::string> with_rt(const RunOptions& a, std::vector<std::string> argv) {
-  if (a.rt_priority <= 0) return argv;
-  std::vector<std::string> out{"/usr/bin/chrt", "-f", std::to_string(a.rt_priority)};
-  out.insert(out.end(), argv.begin(), argv.end());
-  return out;
+  if (a.rt_priority > 0) argv.insert(argv.end(), {"--rt-priority", std::to_string(a.rt_priority)});
+  return argv;
 }
 
 }  // namespace

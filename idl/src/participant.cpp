@@ -63,6 +63,13 @@ int resolve_domain(std::optional<int> cli_domain) {
   return static_cast<int>(value);
 }
 
+std::string resolve_qos_variant(const std::string& explicit_variant) {
+  std::string v = explicit_variant;
+  if (v.empty())
+    if (const char* env = std::getenv("JOINTNET_QOS_VARIANT"); env != nullptr) v = env;
+  return v == "reliable" ? std::string() : v;
+}
+
 void Notifier::notify() noexcept {
   {
     std::lock_guard lock(mutex_);
@@ -86,6 +93,7 @@ std::uint64_t Notifier::wait_until(std::uint64_t seen,
 Participant::Participant(const ParticipantOptions& options)
     : domain_(options.domain), qos_file_(find_qos_file(options.qos_file)),
       profile_(options.profile.empty() ? kDefaultParticipantProfile : options.profile),
+      variant_(resolve_qos_variant(options.qos_variant)),
       impairment_(options.impairment) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   if (factory->load_XML_profiles_file(qos_file_.string()) != ReturnCode_t::RETCODE_OK)
@@ -109,6 +117,23 @@ Participant::Participant(const ParticipantOptions& options)
     throw std::runtime_error("could not create the DDS publisher/subscriber of participant '" +
                              options.name + "'");
   }
+  if (!variant_.empty()) {  // the variant must name loop profiles of this file
+    fdds::DataWriterQos wq;
+    fdds::DataReaderQos rq;
+    const std::string w = "loop_writer." + variant_, r = "loop_reader." + variant_;
+    if (publisher_->get_datawriter_qos_from_profile(w, wq) != ReturnCode_t::RETCODE_OK ||
+        subscriber_->get_datareader_qos_from_profile(r, rq) != ReturnCode_t::RETCODE_OK) {
+      participant_->delete_contained_entities();
+      factory->delete_participant(participant_);
+      participant_ = nullptr;
+      throw std::runtime_error("QoS variant '" + variant_ + "' (--qos-variant or " +
+                               "$JOINTNET_QOS_VARIANT): " + qos_file_.string() +
+                               " has no profiles " + w + " / " + r +
+                               " (expected reliable, best_effort, datasharing or "
+                               "datasharing_best_effort)");
+    }
+    loop_unkeyed_ = wq.data_sharing().kind() != fdds::OFF;
+  }
 }
 
 Participant::~Participant() {
@@ -117,7 +142,8 @@ Participant::~Participant() {
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
-fdds::Topic* Participant::topic_impl(const std::string& name, fdds::TopicDataType* (*make)()) {
+fdds::Topic* Participant::topic_impl(const std::string& name, fdds::TopicDataType* (*make)(),
+                                     bool unkeyed) {
   std::lock_guard lock(mutex_);
   if (auto it = topics_.find(name); it != topics_.end()) return it->second;
   fdds::TypeSupport type(make());
@@ -130,6 +156,7 @@ fdds::Topic* Participant::topic_impl(const std::string& name, fdds::TopicDataTyp
     // per-joint topics replaced the content filters that evaluated on the TypeObject.
     type->auto_fill_type_object(false);
     type->auto_fill_type_information(false);
+    if (unkeyed) type->m_isGetKeyDefined = false;  // data-sharing loop variant (loop_unkeyed_)
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK)
       throw std::runtime_error("could not register the DDS type " + type_name + " of topic " + name);
     types_.emplace(type_name, type);

@@ -2,6 +2,9 @@
 // participant (another process) answers each with a JointCommand-typed sample; the ping side
 // reports the round-trip time percentiles. Same types, same XML profiles (state_*/command_*),
 // same listener -> queue -> thread hand-off as the agent, so it is the floor of the control loop.
+// --qos-variant picks the loop variant of the state/command profiles (jointnet_qos.xml) exactly
+// as the nodes do; --rt-priority/--cpus/--mlockall apply the nodes' real-time hygiene to both
+// sides, so `jointnet bench latency` measures its floor under the same conditions as the loop.
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -18,6 +21,7 @@
 #include <CLI/CLI.hpp>
 
 #include "jointnet/dds/participant.hpp"
+#include "jointnet/dds/realtime.hpp"
 #include "jointnet/dds/shutdown.hpp"
 
 extern char** environ;
@@ -39,6 +43,8 @@ struct Options {
   std::optional<int> domain;
   std::string qos_file;
   std::string profile = kDefaultParticipantProfile;
+  std::string qos_variant;
+  RealtimeOptions realtime;
   int count = 10000;
   int warmup = 500;
   int timeout_ms = 10000;
@@ -54,7 +60,8 @@ double percentile(const std::vector<double>& sorted, double p) {
 }
 
 int run_pong(const Options& o, Notifier& wake, const ShutdownSignal& shutdown) {
-  Participant participant({"jointnet-pong", resolve_domain(o.domain), o.qos_file, o.profile});
+  Participant participant(
+      {"jointnet-pong", resolve_domain(o.domain), o.qos_file, o.profile, o.qos_variant});
   Reader<PingTopic> in(participant, &wake);
   Writer<PongTopic> out(participant);
   Received<StateSample> s;
@@ -76,7 +83,8 @@ int run_pong(const Options& o, Notifier& wake, const ShutdownSignal& shutdown) {
 }
 
 int run_ping(const Options& o, Notifier& wake, const ShutdownSignal& shutdown) {
-  Participant participant({"jointnet-ping", resolve_domain(o.domain), o.qos_file, o.profile});
+  Participant participant(
+      {"jointnet-ping", resolve_domain(o.domain), o.qos_file, o.profile, o.qos_variant});
   Writer<PingTopic> out(participant);
   Reader<PongTopic> in(participant, &wake);
   const auto match_timeout = std::chrono::milliseconds(o.timeout_ms);
@@ -118,14 +126,23 @@ int run_ping(const Options& o, Notifier& wake, const ShutdownSignal& shutdown) {
                p99 = percentile(sorted, 99), p999 = percentile(sorted, 99.9),
                max = sorted.empty() ? NAN : sorted.back(),
                min = sorted.empty() ? NAN : sorted.front();
+  // Serialized sizes of the two messages (the bytes on the wire per hop, as in the loop).
+  PingTopic::PubSub ping_type;
+  PongTopic::PubSub pong_type;
+  const unsigned ping_bytes = ping_type.m_typeSize, pong_bytes = pong_type.m_typeSize;
+  const std::string variant = participant.qos_variant().empty() ? "reliable" : participant.qos_variant();
   std::printf(
-      "jointnet-pingpong: profile %s, %zu round trips (%d lost), payload JointState/JointCommand\n"
+      "jointnet-pingpong: profile %s, variant %s, %zu round trips (%d lost), payload "
+      "JointState %u B / JointCommand %u B\n"
       "  rtt_us min %.1f p50 %.1f p90 %.1f p99 %.1f p99.9 %.1f max %.1f (wall %.2f s)\n",
-      o.profile.c_str(), sorted.size(), lost, min, p50, p90, p99, p999, max, wall_s);
+      o.profile.c_str(), variant.c_str(), sorted.size(), lost, ping_bytes, pong_bytes, min, p50,
+      p90, p99, p999, max, wall_s);
   if (!o.json.empty()) {
     std::ofstream f(o.json);
-    f << "{\"profile\": \"" << o.profile << "\", \"round_trips\": " << sorted.size()
-      << ", \"lost\": " << lost << ", \"rtt_us\": {\"min\": " << min << ", \"p50\": " << p50
+    f << "{\"profile\": \"" << o.profile << "\", \"qos_variant\": \"" << variant
+      << "\", \"round_trips\": " << sorted.size() << ", \"lost\": " << lost
+      << ", \"ping_bytes\": " << ping_bytes << ", \"pong_bytes\": " << pong_bytes
+      << ", \"rtt_us\": {\"min\": " << min << ", \"p50\": " << p50
       << ", \"p90\": " << p90 << ", \"p99\": " << p99 << ", \"p999\": " << p999
       << ", \"max\": " << max << "}, \"wall_s\": " << wall_s << "}\n";
     if (!f) throw std::runtime_error("could not write " + o.json);
@@ -143,6 +160,13 @@ int main(int argc, char** argv) {
   app.add_option("--domain", o.domain, "DDS domain id (default $JOINTNET_DOMAIN or 0)");
   app.add_option("--qos-file", o.qos_file, "QoS XML (default $JOINTNET_QOS_FILE or the tree's)");
   app.add_option("--profile", o.profile, "participant profile (jointnet_default, udp_only, shm_only)");
+  app.add_option("--qos-variant", o.qos_variant,
+                 "loop QoS variant of the state/command profiles: reliable (default), best_effort, "
+                 "datasharing, datasharing_best_effort (default $JOINTNET_QOS_VARIANT)");
+  app.add_option("--rt-priority", o.realtime.rt_priority, "SCHED_FIFO priority 1..99 (0: off)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--cpus", o.realtime.cpus, "CPU affinity list, e.g. 0 or 0,1 or 0-1");
+  app.add_flag("--mlockall", o.realtime.mlockall, "lock all memory (mlockall)");
   app.add_option("--count", o.count, "measured round trips")->check(CLI::PositiveNumber);
   app.add_option("--warmup", o.warmup, "unmeasured round trips first")->check(CLI::NonNegativeNumber);
   app.add_option("--timeout-ms", o.timeout_ms, "discovery timeout (ms)")->check(CLI::PositiveNumber);
@@ -150,6 +174,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
+    // Before any DDS thread exists (threads inherit policy and affinity); reported either way.
+    if (const RealtimeReport rt = apply_realtime(o.realtime); !rt.items.empty())
+      std::fprintf(stderr, "[jointnet-pingpong %s] %s\n", o.role.c_str(), rt.describe().c_str());
     Notifier wake;
     ShutdownSignal shutdown(wake);
     if (o.role == "pong") return run_pong(o, wake, shutdown);
@@ -158,6 +185,11 @@ int main(int argc, char** argv) {
     std::vector<std::string> args = {argv[0], "--role", "pong", "--profile", o.profile};
     if (o.domain) args.insert(args.end(), {"--domain", std::to_string(*o.domain)});
     if (!o.qos_file.empty()) args.insert(args.end(), {"--qos-file", o.qos_file});
+    if (!o.qos_variant.empty()) args.insert(args.end(), {"--qos-variant", o.qos_variant});
+    if (o.realtime.rt_priority > 0)
+      args.insert(args.end(), {"--rt-priority", std::to_string(o.realtime.rt_priority)});
+    if (!o.realtime.cpus.empty()) args.insert(args.end(), {"--cpus", o.realtime.cpus});
+    if (o.realtime.mlockall) args.push_back("--mlockall");
     std::vector<char*> cargv;
     for (auto& a : args) cargv.push_back(a.data());
     cargv.push_back(nullptr);

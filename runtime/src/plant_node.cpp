@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <iostream>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -58,9 +59,10 @@ nlohmann::json percentiles_us(std::vector<double>& v) {
 
 class PlantNode {
  public:
-  PlantNode(const PlantNodeOptions& o, dds::Notifier& wake)
+  PlantNode(const PlantNodeOptions& o, dds::Notifier& wake, dds::RealtimeReport rt)
       : o_(o),
         wake_(wake),
+        rt_(std::move(rt)),
         model_(plant::RobotModel::load(o.robot)),
         n_(model_.num_joints()),
         participant_({"jointnet-plant", dds::resolve_domain(o.domain), o.qos_file, o.profile}),
@@ -296,7 +298,10 @@ class PlantNode {
       const std::int64_t tick_start = start_ns + static_cast<std::int64_t>(k) * period_ns;
       const std::int64_t tick_end = tick_start + period_ns;
       sleep_until_ns(tick_start);
-      const std::int64_t lateness = dds::monotonic_ns() - tick_start;
+      const std::int64_t woke = dds::monotonic_ns();
+      const std::int64_t lateness = woke - tick_start;
+      trace_.tick_ideal_ns[k] = tick_start;
+      trace_.tick_wake_ns[k] = woke;
       max_start_lateness_ns_ = std::max(max_start_lateness_ns_, lateness);
       if (lateness >= period_ns) ++overruns_;
       if (shutdown.requested()) return kExitInterrupted;
@@ -376,6 +381,14 @@ class PlantNode {
     j["realtime_factor"] =
         wall_s_ > 0.0 ? static_cast<double>(ticks_done_) * stepper_.period_s() / wall_s_ : 0.0;
     j["stale_commands"] = stale_;
+    j["qos"] = {{"profile", participant_.profile()},
+                {"variant", participant_.qos_variant().empty() ? "reliable"
+                                                               : participant_.qos_variant()}};
+    nlohmann::json rt = nlohmann::json::array();
+    for (const auto& item : rt_.items)
+      rt.push_back({{"name", item.name}, {"requested", item.requested}, {"ok", item.ok},
+                    {"error", item.error}});
+    j["realtime"] = rt;
     j["foreign_commands"] = foreign_;
     if (o_.mode == PlantMode::kRealtime) {
       std::uint64_t missed = 0;
@@ -433,6 +446,7 @@ class PlantNode {
 
   PlantNodeOptions o_;
   dds::Notifier& wake_;
+  dds::RealtimeReport rt_;
   plant::RobotModel model_;
   int n_;
   dds::Participant participant_;
@@ -467,7 +481,9 @@ class PlantNode {
 
 int run_plant(const PlantNodeOptions& options, dds::Notifier& wake,
               const dds::ShutdownSignal& shutdown) {
-  PlantNode node(options, wake);
+  dds::RealtimeReport rt = dds::apply_realtime(options.realtime);
+  if (!rt.items.empty()) std::fprintf(stderr, "[jointnet-plant] %s\n", rt.describe().c_str());
+  PlantNode node(options, wake, std::move(rt));
   return node.run(shutdown);
 }
 

@@ -52,12 +52,16 @@ void Trace::allocate(int n, double period, std::size_t capacity, bool with_laten
     agent_publish_ns.setZero(c, n);
     plant_receive_ns.setZero(c, n);
     apply_offset_s.setConstant(c, n, kNaN);
+    tick_ideal_ns.assign(capacity, 0);
+    tick_wake_ns.assign(capacity, 0);
   } else {
     state_publish_ns.resize(0, 0);
     agent_receive_ns.resize(0, 0);
     agent_publish_ns.resize(0, 0);
     plant_receive_ns.resize(0, 0);
     apply_offset_s.resize(0, 0);
+    tick_ideal_ns.clear();
+    tick_wake_ns.clear();
   }
 }
 
@@ -76,6 +80,8 @@ void Trace::shrink_to_rows() {
     agent_publish_ns.conservativeResize(r, Eigen::NoChange);
     plant_receive_ns.conservativeResize(r, Eigen::NoChange);
     apply_offset_s.conservativeResize(r, Eigen::NoChange);
+    tick_ideal_ns.resize(rows);
+    tick_wake_ns.resize(rows);
   }
 }
 
@@ -93,6 +99,7 @@ void write_trace_csv(std::ostream& out, const Trace& tr) {
     for (const char* name : kLatencyNames)
       for (int i = 1; i <= n; ++i) out << ',' << name << i;
     for (int i = 1; i <= n; ++i) out << ",apply_offset_s" << i;
+    out << ",tick_ideal_ns,tick_wake_ns";
   }
   out << '\n';
   for (std::size_t k = 0; k < tr.rows; ++k) {
@@ -110,6 +117,8 @@ void write_trace_csv(std::ostream& out, const Trace& tr) {
            {&tr.state_publish_ns, &tr.agent_receive_ns, &tr.agent_publish_ns, &tr.plant_receive_ns})
         for (int i = 0; i < n; ++i) out << ',', put(out, (*m)(r, i));
       for (int i = 0; i < n; ++i) out << ',', put(out, tr.apply_offset_s(r, i));
+      out << ',', put(out, tr.tick_ideal_ns[k]);
+      out << ',', put(out, tr.tick_wake_ns[k]);
     }
     out << '\n';
   }
@@ -198,11 +207,16 @@ Trace read_trace_csv(const std::filesystem::path& path) {
   tr.allocate(n, 0.0, cells.size(), lat);
   tr.rows = cells.size();
   const std::size_t c_tick = need("tick"), c_t = need("t");
+  const bool wake_columns = lat && col.count("tick_ideal_ns") != 0 && col.count("tick_wake_ns") != 0;
   for (std::size_t k = 0; k < cells.size(); ++k) {
     const auto r = static_cast<Eigen::Index>(k);
     const auto& row = cells[k];
     tr.tick[k] = static_cast<std::uint64_t>(ints[k][c_tick]);
     tr.time_s[k] = row[c_t];
+    if (wake_columns) {
+      tr.tick_ideal_ns[k] = ints[k][need("tick_ideal_ns")];
+      tr.tick_wake_ns[k] = ints[k][need("tick_wake_ns")];
+    }
     for (int i = 0; i < n; ++i) {
       const std::string s = std::to_string(i + 1);
       tr.reference(r, i) = row[need("r" + s)];

@@ -21,6 +21,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -62,9 +63,24 @@ struct ParticipantOptions {
   int domain = 0;                 ///< DDS domain id (see resolve_domain)
   std::string qos_file;           ///< profile file; empty: find_qos_file()
   std::string profile = kDefaultParticipantProfile;  ///< participant profile name in the file
+  /// Loop QoS variant of the per-tick state/command endpoints (deploy/qos/jointnet_qos.xml, "Loop
+  /// variants"): empty: $JOINTNET_QOS_VARIANT if set, else none; "reliable" or none: the
+  /// state_*/command_* profiles (the default behaviour); V: loop_writer.V / loop_reader.V.
+  std::string qos_variant;
   /// Delay/jitter/loss injected into this participant's Readers (impairment.hpp); off by default.
   ImpairmentSpec impairment;
 };
+
+/// The loop QoS variant: `explicit_variant` if not empty, else $JOINTNET_QOS_VARIANT, else "";
+/// "reliable" (the default profiles' reliability) is returned as "". No validation here (the
+/// Participant checks that the XML defines the variant's profiles).
+std::string resolve_qos_variant(const std::string& explicit_variant = {});
+
+/// True for the per-tick loop topics (state and command, and topics derived from their traits),
+/// whose endpoint profiles a QoS variant replaces.
+template <class Traits>
+inline constexpr bool kLoopTopic =
+    std::is_base_of_v<StateTopic, Traits> || std::is_base_of_v<CommandTopic, Traits>;
 
 /// Wakes a node's loop thread. notify() is called from DDS listener threads; the loop waits for a
 /// generation change with a deadline (so it can also do periodic work).
@@ -105,6 +121,22 @@ class Participant {
   int domain() const noexcept { return domain_; }
   const std::filesystem::path& qos_file() const noexcept { return qos_file_; }
   const std::string& profile() const noexcept { return profile_; }
+  /// The loop QoS variant in use ("" = the default state_*/command_* profiles).
+  const std::string& qos_variant() const noexcept { return variant_; }
+
+  /// The endpoint profile a Writer (writer = true) or Reader of `Traits` is created with when
+  /// asked for `requested`: with a QoS variant V set, a loop topic's (kLoopTopic) default profile
+  /// (Traits::kWriterProfile / kReaderProfile) becomes loop_writer.V / loop_reader.V; any other
+  /// topic or explicitly chosen profile is returned unchanged.
+  template <class Traits>
+  std::string endpoint_profile(const std::string& requested, bool writer) const {
+    if constexpr (kLoopTopic<Traits>) {
+      const char* base = writer ? Traits::kWriterProfile : Traits::kReaderProfile;
+      if (!variant_.empty() && requested == base)
+        return std::string(writer ? "loop_writer." : "loop_reader.") + variant_;
+    }
+    return requested;
+  }
   /// The impairment every Reader of this participant applies to the topics it selects.
   const ImpairmentSpec& impairment() const noexcept { return impairment_; }
 
@@ -112,15 +144,21 @@ class Participant {
   /// the shared topic Traits::kName). Used by Writer/Reader.
   template <class Traits>
   eprosima::fastdds::dds::Topic* topic(const std::string& name = Traits::kName) {
-    return topic_impl(name, [] { return static_cast<eprosima::fastdds::dds::TopicDataType*>(
-                                     new typename Traits::PubSub()); });
+    return topic_impl(
+        name,
+        [] {
+          return static_cast<eprosima::fastdds::dds::TopicDataType*>(new typename Traits::PubSub());
+        },
+        kLoopTopic<Traits> && loop_unkeyed_);
   }
   eprosima::fastdds::dds::Publisher* publisher() noexcept { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() noexcept { return subscriber_; }
 
  private:
+  /// `unkeyed`: register the type without its key (see loop_unkeyed_).
   eprosima::fastdds::dds::Topic* topic_impl(const std::string& name,
-                                            eprosima::fastdds::dds::TopicDataType* (*make)());
+                                            eprosima::fastdds::dds::TopicDataType* (*make)(),
+                                            bool unkeyed = false);
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
@@ -130,6 +168,13 @@ class Participant {
   int domain_ = 0;
   std::filesystem::path qos_file_;
   std::string profile_;
+  std::string variant_;
+  /// The variant's loop profiles use data sharing: Fast DDS 2.9 refuses data sharing for keyed
+  /// types ("Data sharing cannot be used with keyed data types"), so the loop types (state,
+  /// command) are registered without their key. Each per-joint topic carries one joint, so the
+  /// key held no information there; every participant of the run uses the same variant, so all
+  /// sides agree on the topic kind (NO_KEY) and match.
+  bool loop_unkeyed_ = false;
   ImpairmentSpec impairment_;
 };
 
@@ -178,11 +223,12 @@ class Writer {
   /// On the topic `topic_name` (of type Traits).
   Writer(Participant& participant, const std::string& topic_name, const std::string& profile)
       : participant_(participant), topic_name_(topic_name) {
+    const std::string chosen = participant.endpoint_profile<Traits>(profile, true);
     writer_ = participant.publisher()->create_datawriter_with_profile(
-        participant.topic<Traits>(topic_name), profile, &listener_,
+        participant.topic<Traits>(topic_name), chosen, &listener_,
         eprosima::fastdds::dds::StatusMask::publication_matched());
     if (writer_ == nullptr)
-      detail::throw_entity_error("data writer", topic_name, profile, participant);
+      detail::throw_entity_error("data writer", topic_name, chosen, participant);
   }
   ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;
@@ -250,12 +296,13 @@ class Reader {
       impair_ = std::make_unique<DelayLine<Value>>(
           participant.impairment(), topic_name,
           [this](Value&& v, std::int64_t release_ns) { push(std::move(v), release_ns); });
+    const std::string chosen = participant.endpoint_profile<Traits>(profile, false);
     reader_ = participant.subscriber()->create_datareader_with_profile(
-        participant.topic<Traits>(topic_name), profile, &listener_,
+        participant.topic<Traits>(topic_name), chosen, &listener_,
         eprosima::fastdds::dds::StatusMask::data_available() <<
             eprosima::fastdds::dds::StatusMask::subscription_matched());
     if (reader_ == nullptr)
-      detail::throw_entity_error("data reader", topic_name, profile, participant);
+      detail::throw_entity_error("data reader", topic_name, chosen, participant);
   }
   ~Reader() { participant_.subscriber()->delete_datareader(reader_); }
   Reader(const Reader&) = delete;

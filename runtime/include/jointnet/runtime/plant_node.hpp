@@ -6,6 +6,7 @@
 #include <string>
 
 #include "jointnet/dds/participant.hpp"
+#include "jointnet/dds/realtime.hpp"
 #include "jointnet/dds/shutdown.hpp"
 
 namespace jointnet::runtime {
@@ -26,6 +27,9 @@ struct PlantNodeOptions {
   int discovery_timeout_ms = 20000;  ///< wait for n agents (state readers and command writers)
   bool require_gains = false;        ///< also wait until every agent reports active gains
   bool quiet = false;
+  /// SCHED_FIFO / affinity / mlockall, applied by run_plant before any DDS thread exists; the
+  /// outcome is logged and reported in the JSON summary ("realtime"), a refusal is not an error.
+  dds::RealtimeOptions realtime;
 };
 
 /// Exit codes of run_plant.

@@ -35,6 +35,10 @@ struct Trace {
   TickMatrixNs agent_publish_ns;  ///< agent published its command
   TickMatrixNs plant_receive_ns;  ///< plant received the command
   TickMatrix apply_offset_s;      ///< where in sample k the command took effect (s); NaN: missed
+  /// Realtime only, per row: the ideal start of tick k (start + k T) and when the plant's thread
+  /// actually woke for it (CLOCK_MONOTONIC ns; 0 if unknown, e.g. a trace of an older version).
+  std::vector<std::int64_t> tick_ideal_ns;
+  std::vector<std::int64_t> tick_wake_ns;
 
   /// Sizes the storage for `capacity` rows of `n` joints; with_latency adds the timestamp
   /// columns. Sets rows = 0.
@@ -56,7 +60,7 @@ struct Trace {
 ///   tick,t,r1..rn,q1..qn,qd1..qdn,th1..thn,thd1..thdn,m_q1..,m_qd1..,m_th1..,m_thd1..,u1..un
 /// then gv1..gvn (gains version per joint; read_trace_csv takes traces without them as 0),
 /// then, with latency, state_pub_ns1..n,agent_rx_ns1..n,agent_tx_ns1..n,plant_rx_ns1..n,
-/// apply_offset_s1..n. Numbers are written in the shortest form that reads back to the same
+/// apply_offset_s1..n,tick_ideal_ns,tick_wake_ns. Numbers are written in the shortest form that reads back to the same
 /// double (std::to_chars), so a trace round-trips bit for bit.
 void write_trace_csv(std::ostream& out, const Trace& trace);
 /// The same to a file, written to `path`.partial and renamed. Throws plant::ConfigError if the
