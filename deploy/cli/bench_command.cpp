@@ -270,6 +270,8 @@ void run_latency_bench(const LatencyBenchOptions& o) {
   } catch (const std::invalid_argument& e) {
     throw plant::ConfigError(e.what());
   }
+  std::optional<std::pair<int, int>> slow;
+  if (!o.slow_agent.empty()) slow = parse_slow_agent(o.slow_agent, 65535);  // joint <= n: below
   const QosChoice q = qos_choice(o.transport, o.reliability);
   const ScopedEnv variant_env("JOINTNET_QOS_VARIANT", q.variant);
   const int domain = deploy::pick_domain(o.domain);
@@ -293,20 +295,18 @@ void run_latency_bench(const LatencyBenchOptions& o) {
   a.print_summary = false;
   a.agent_args = realtime_args(o.realtime);
   a.plant_args = realtime_args(o.realtime);
-  std::optional<std::pair<int, int>> slow;
   std::unique_ptr<StatusMonitor> monitor;
   a.agent_args_for = [&](int joint) -> std::vector<std::string> {
     if (slow && slow->first == joint) return {"--test-delay-us", std::to_string(slow->second)};
     return {};
   };
   a.before_plant = [&](deploy::PhaseContext& ctx) {
-    if (!o.slow_agent.empty() && !slow) slow = parse_slow_agent(o.slow_agent, ctx.n);
+    if (slow) parse_slow_agent(o.slow_agent, ctx.n);  // the joint exists
     monitor = std::make_unique<StatusMonitor>(ctx.domain, q.profile, ctx.n);
   };
   a.while_running = [&](deploy::PhaseContext&) {
     if (monitor) monitor->drain();
   };
-  if (!o.slow_agent.empty()) parse_slow_agent(o.slow_agent, 65535);  // syntax, before the run
   deploy::RunOutcome outcome = deploy::run_experiment(a);
   if (outcome.results.empty()) throw std::runtime_error("the run produced no phase");
   if (monitor) {
