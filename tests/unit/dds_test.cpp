@@ -383,6 +383,97 @@ TEST_F(DdsTest, AlternativeProfilesDiscoverAndDeliver) {
   }
 }
 
+// Every transport x reliability choice of `jointnet bench latency` (participant profile + loop
+// QoS variant): the created participant is localhost-only, the state/command endpoints get the
+// variant's reliability and data sharing, the other topics keep theirs, and two participants of
+// the choice discover each other and deliver (data sharing too: see Participant::loop_unkeyed_).
+TEST_F(DdsTest, EveryBenchProfileIsLocalhostOnlyWithTheVariantsQos) {
+  unsetenv("JOINTNET_QOS_VARIANT");
+  struct Choice {
+    const char* profile;
+    const char* variant;
+    fdds::ReliabilityQosPolicyKind reliability;
+    fdds::DataSharingKind data_sharing;
+  };
+  const Choice choices[] = {
+      {"shm_only", "reliable", fdds::RELIABLE_RELIABILITY_QOS, fdds::OFF},
+      {"shm_only", "best_effort", fdds::BEST_EFFORT_RELIABILITY_QOS, fdds::OFF},
+      {"udp_only", "reliable", fdds::RELIABLE_RELIABILITY_QOS, fdds::OFF},
+      {"udp_only", "best_effort", fdds::BEST_EFFORT_RELIABILITY_QOS, fdds::OFF},
+      {"shm_only", "datasharing", fdds::RELIABLE_RELIABILITY_QOS, fdds::ON},
+      {"shm_only", "datasharing_best_effort", fdds::BEST_EFFORT_RELIABILITY_QOS, fdds::ON}};
+  const int domains[] = {210, 211, 215, 216, 217, 218};  // the latency engineer's 210-219
+  int next = 0;
+  for (const Choice& c : choices) {
+    const int domain = domains[next++];
+    const std::string what = std::string(c.profile) + " / " + c.variant;
+    SCOPED_TRACE(what);
+    ParticipantOptions o;
+    o.name = "jointnet-test-variant-a";
+    o.domain = domain;
+    o.profile = c.profile;
+    o.qos_variant = c.variant;
+    Participant a(o);
+    o.name = "jointnet-test-variant-b";
+    Participant b(o);
+    const fdds::DomainParticipantQos& qos = a.native().get_qos();
+    EXPECT_FALSE(qos.transport().use_builtin_transports);
+    EXPECT_EQ(qos.transport().user_transports.size(), 1u);
+    if (std::string(c.profile) == "udp_only") expect_loopback_udp(qos, what);
+    else EXPECT_EQ(count_shm(qos), 1);
+    EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
+    EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
+    EXPECT_EQ(a.qos_variant(), std::string(c.variant) == "reliable" ? "" : c.variant);
+
+    Writer<StateTopic> w(a, JointTopic{1});
+    Reader<StateTopic> r(b, JointTopic{1});
+    Writer<GainsTopic> g(a, JointTopic{1});
+    EXPECT_EQ(w.native().get_qos().reliability().kind, c.reliability);
+    EXPECT_EQ(w.native().get_qos().data_sharing().kind(), c.data_sharing);
+    EXPECT_EQ(r.native().get_qos().reliability().kind, c.reliability);
+    EXPECT_EQ(r.native().get_qos().data_sharing().kind(), c.data_sharing);
+    EXPECT_EQ(w.native().get_qos().history().depth, 4);
+    EXPECT_EQ(g.native().get_qos().reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
+    EXPECT_EQ(g.native().get_qos().durability().kind, fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
+    EXPECT_EQ(g.native().get_qos().data_sharing().kind(), fdds::OFF);
+
+    ASSERT_TRUE(w.wait_for_matched(1, 10s));
+    ASSERT_TRUE(r.wait_for_matched(1, 10s));
+    Received<StateSample> got;
+    bool delivered = false;
+    for (int attempt = 0; attempt < 20 && !delivered; ++attempt) {  // best effort may drop one
+      StateSample s;
+      s.joint_id = 1;
+      s.tick = static_cast<std::uint64_t>(attempt);
+      s.q = 0.5;
+      ASSERT_TRUE(w.write(s));
+      delivered = r.take_wait(got, 250ms);
+    }
+    ASSERT_TRUE(delivered);
+    EXPECT_EQ(got.value.q, 0.5);
+    EXPECT_EQ(got.value.joint_id, 1);
+  }
+}
+
+TEST_F(DdsTest, UnknownQosVariantThrowsWithItsName) {
+  ParticipantOptions o;
+  o.name = "jointnet-test-bad-variant";
+  o.domain = 219;
+  o.qos_variant = "sometimes";
+  try {
+    Participant p(o);
+    FAIL() << "no throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("QoS variant 'sometimes'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("loop_writer.sometimes"), std::string::npos) << e.what();
+  }
+  setenv("JOINTNET_QOS_VARIANT", "reliable", 1);  // "reliable" = the default profiles
+  o.qos_variant.clear();
+  Participant p(o);
+  EXPECT_EQ(p.qos_variant(), "");
+  unsetenv("JOINTNET_QOS_VARIANT");
+}
+
 TEST(Notifier, WaitReturnsOnNotifyOrDeadline) {
   Notifier n;
   const auto g = n.generation();
