@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# The issue-6 latency/jitter benchmark: `jointnet bench latency` for every transport x reliability
+# (shm, udp, datasharing x reliable, best-effort), DURATION s each at 1 kHz, each beside its own
+# same-run ping-pong floor, then one Markdown table (the bench/RESULTS.md "Latency and jitter" rows).
+#   bench/latency_bench.sh BUILD_DIR DOMAIN_BASE [DURATION_S] [RT_PRIORITY] [OUT_DIR]
+# RT_PRIORITY > 0: plant, agents and ping-pong under SCHED_FIFO at that priority and mlockall
+# (root). Domains DOMAIN_BASE .. DOMAIN_BASE+5. Outputs (latency.json, plots) under OUT_DIR/<t>_<r>.
+set -euo pipefail
+build=${1:?build dir}; base=${2:?domain base}; dur=${3:-60}; prio=${4:-0}
+out=${5:-$(mktemp -d /tmp/jointnet_latency_bench.XXXXXX)}
+mkdir -p "$out"
+rt=(); [[ "$prio" -gt 0 ]] && rt=(--rt-priority "$prio" --mlockall)
+echo "# $(date -u +%FT%TZ) nproc=$(nproc) $(lscpu | grep 'Model name' | sed 's/  */ /g') build=$build duration=${dur}s prio=$prio out=$out" >&2
+i=0
+for t in shm udp datasharing; do
+  for r in reliable best-effort; do
+    d="$out/${t}_${r}"
+    echo "## $t $r: load before $(cut -d' ' -f1-3 /proc/loadavg)" | tee "$d.load" >&2
+    "$build/deploy/jointnet" bench latency --transport "$t" --reliability "$r" --duration "$dur" \
+      --domain $((base + i)) --out "$d" --quiet "${rt[@]}" >"$d.txt" 2>&1 || { echo "FAILED: $t $r (see $d.txt)" >&2; }
+    echo "load after $(cut -d' ' -f1-3 /proc/loadavg)" >>"$d.load"
+    fastdds shm clean >/dev/null 2>&1 || true
+    i=$((i + 1))
+  done
+done
+/usr/bin/python3 - "$out" <<'PY'
+import json, os, sys
+out = sys.argv[1]
+print("| transport | reliability | loop p50 | p90 | p99 | p99.9 | max | ping-pong p50 (p99) | loop/floor p50 "
+      "| plant→agent / compute / agent→plant p50 | tick period σ | missed ticks | states lost / commands missing | load (1 min, before→after) |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+for t in ("shm", "udp", "datasharing"):
+    for r in ("reliable", "best-effort"):
+        d = f"{out}/{t}_{r}"
+        load = open(f"{d}.load").read().split() if os.path.exists(f"{d}.load") else []
+        try:
+            j = json.load(open(f"{d}/latency.json"))
+        except Exception:
+            print(f"| {t} | {r} | FAILED: see {d}.txt |")
+            continue
+        a = j["analysis"]; h = a["all_joints"]; L = h["loop_us"]; pp = j["pingpong"]["rtt_us"]
+        lost = sum(p["states_lost"] or 0 for p in a["per_joint"])
+        missing = sum(p["commands_missing"] for p in a["per_joint"])
+        l_before = load[load.index("before") + 1] if "before" in load else "?"
+        l_after = load[load.index("after") + 1] if "after" in load else "?"
+        print(f"| {t} | {r} | {L['p50']:.0f} | {L['p90']:.0f} | {L['p99']:.0f} | {L['p999']:.0f} | {L['max']:.0f} "
+              f"| {pp['p50']:.0f} ({pp['p99']:.0f}) | **{j['loop_over_floor_p50']:.2f}** "
+              f"| {h['plant_to_agent_us']['p50']:.0f} / {h['agent_compute_us']['p50']:.0f} / {h['agent_to_plant_us']['p50']:.0f} "
+              f"| {a['tick']['period_stddev_us']:.1f} | {a['missed_ticks']} ({a['missed_ticks_pct']:.2f} %) "
+              f"| {lost} / {missing} | {l_before}→{l_after} |")
+PY
