@@ -2,15 +2,97 @@
 // launcher (jointnet/deploy/launcher.hpp): for each phase the plant, n agents and the designer run
 // as separate OS processes that talk only over Fast DDS. Writes summary.json, trace.csv, plots and
 // report.md, prints a summary table, and exits non-zero if any process or any check failed.
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 
 #include "commands.hpp"
+#include "jointnet/dds/impairment.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
 #include "jointnet/deploy/launcher.hpp"
+#include "jointnet/designer/errors.hpp"
+#include "jointnet/designer/swap_checks.hpp"
+#include "jointnet/plant/robot_model.hpp"
+#include "jointnet/runtime/swap_client.hpp"
 
 namespace jointnet::cli {
+
+namespace {
+
+/// `--swap-at T --swap-gains FILE | --swap-weights FILE [--swap-set SPEC]` (issue 5): one live gain
+/// swap per phase at simulated time T, through the designer node's stage/commit protocol.
+struct SwapOptions {
+  double at_s = -1.0;  ///< < 0: no swap
+  designer::SwapSource source;
+  bool no_bumpless = false;
+  bool force = false;
+};
+
+/// Sets up the launcher hooks of a swap run: the new set is loaded or designed now (before any DDS
+/// thread: a design forks CSDP); before each phase's plant starts, the launcher asks the designer
+/// node to stage it on every agent and commit it at tick round(T / period) (exact in lockstep);
+/// summary.json gets a "swap" section.
+void install_swap(deploy::RunOptions& a, const SwapOptions& sw) {
+  if (sw.at_s < 0.0) {
+    if (!sw.source.gains_file.empty() || !sw.source.weights_file.empty() || !sw.source.set.empty())
+      throw designer::ConfigError("--swap-gains/--swap-weights/--swap-set need --swap-at T");
+    return;
+  }
+  if (!std::isfinite(sw.at_s) || sw.at_s <= 0.0)
+    throw designer::ConfigError("--swap-at " + std::to_string(sw.at_s) +
+                                ": expected a time > 0 (s) inside the phase");
+  if (sw.source.gains_file.empty() && sw.source.weights_file.empty() && sw.source.set.empty())
+    throw designer::ConfigError("--swap-at needs the new gains: --swap-gains FILE, --swap-weights "
+                                "FILE or --swap-set KEY=VALUES");
+  const auto robot = plant::RobotModel::load(a.robot);
+  const int n = robot.num_joints();
+  const double T = robot.sample_period_s();
+  const auto set = designer::swap_gain_set(robot, a.robot, sw.source);
+  const auto k = designer::flatten(set);
+  const auto tick = static_cast<std::uint64_t>(std::llround(sw.at_s / T));
+  if (tick < 1) throw designer::ConfigError("--swap-at " + std::to_string(sw.at_s) + ": before tick 1");
+  struct Record {
+    std::vector<nlohmann::json> phases;
+  };
+  auto record = std::make_shared<Record>();
+  const bool bumpless = !sw.no_bumpless;
+  const bool force = sw.force;
+  a.before_plant = [=](deploy::PhaseContext& ctx) {
+    dds::SwapRequestSample req;
+    req.request_id = runtime::new_swap_request_id();
+    req.num_joints = static_cast<std::uint16_t>(n);
+    req.k = k;
+    req.bumpless = bumpless;
+    req.force = force;
+    req.activation_tick = tick;
+    req.client_start_ns = dds::monotonic_ns();
+    const auto r = runtime::request_swap(ctx.participant, req, std::chrono::seconds(10),
+                                         std::chrono::seconds(15));
+    if (r.outcome != dds::SwapOutcome::kCommitted)
+      throw std::runtime_error("phase " + ctx.phase.name + ": the gain swap was " +
+                               dds::to_string(r.outcome) + ": " + r.message);
+    record->phases.push_back({{"phase", ctx.phase.name},
+                              {"version", r.version},
+                              {"activation_tick", r.activation_tick},
+                              {"message", r.message}});
+  };
+  const std::string source = !sw.source.gains_file.empty() ? sw.source.gains_file
+                             : (sw.source.weights_file.empty() ? a.robot : sw.source.weights_file) +
+                                   (sw.source.set.empty() ? "" : " with --set " + sw.source.set);
+  a.annotate_summary = [=](nlohmann::json& s) {
+    s["swap"] = {{"at_s", static_cast<double>(tick) * T},
+                 {"activation_tick", tick},
+                 {"bumpless", bumpless},
+                 {"forced", force},
+                 {"source", source},
+                 {"gains", k},
+                 {"phases", record->phases}};
+  };
+}
+
+}  // namespace
 
 void add_run_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", "run an experiment on the distributed system (plant, n agents, designer)");
@@ -33,7 +115,35 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--setup-timeout", a->setup_timeout_s, "seconds allowed for discovery and set-up per phase")->capture_default_str();
   cmd->add_flag("--no-plots", a->no_plots, "skip the PNG plots");
   cmd->add_flag("--quiet", a->quiet, "print only the summary");
-  cmd->callback([a] {
+  // Delay/jitter/loss injection (issue 6): validated here, passed to the nodes as --impair.
+  cmd->add_option_function<std::string>(
+      "--impair-agents",
+      [a](const std::string& s) {
+        dds::parse_impairment(s, "--impair-agents");
+        a->agent_args.insert(a->agent_args.end(), {"--impair", s});
+      },
+      "inject delay/jitter/loss into every agent's readers, e.g. delay=2ms,jitter=0.5ms,loss=1%,topic=state "
+      "(deploy/README.md, \"Delay, jitter and loss injection\")");
+  cmd->add_option_function<std::string>(
+      "--impair-plant",
+      [a](const std::string& s) {
+        dds::parse_impairment(s, "--impair-plant");
+        a->plant_args.insert(a->plant_args.end(), {"--impair", s});
+      },
+      "inject delay/jitter/loss into the plant's readers, e.g. delay=5ms,topic=command");
+  auto sw = std::make_shared<SwapOptions>();
+  cmd->add_option("--swap-at", sw->at_s,
+                  "swap the gains live at this simulated time of every phase (s; exact tick in lockstep)");
+  auto* sg = cmd->add_option("--swap-gains", sw->source.gains_file, "--swap-at: the new gains file");
+  auto* swf = cmd->add_option("--swap-weights", sw->source.weights_file,
+                              "--swap-at: design the new gains from this YAML's design: section");
+  auto* ss = cmd->add_option("--swap-set", sw->source.set,
+                             "--swap-at: design with these weight overrides, e.g. Q5=2,R=1,1,1,1");
+  sg->excludes(swf)->excludes(ss);
+  cmd->add_flag("--swap-no-bumpless", sw->no_bumpless, "--swap-at: switch without bumpless transfer");
+  cmd->add_flag("--swap-force", sw->force, "--swap-at: apply a set that fails the stability checks");
+  cmd->callback([a, sw] {
+    install_swap(*a, *sw);
     deploy::RunOutcome outcome;
     try {
       outcome = deploy::run_experiment(*a);

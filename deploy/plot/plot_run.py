@@ -35,6 +35,12 @@ def main() -> int:
         for kind in ("step", "sine"):
             if kind in j:
                 wanted.append((j[kind]["phase"], j["joint"], kind, j[kind]))
+    # jointnet run --swap-at (issue 5): a vertical line at the swap on every plot.
+    swap = summary.get("swap")
+    swap_t = swap["at_s"] if swap else None
+    swap_label = None
+    if swap:
+        swap_label = "gains swap" + ("" if swap.get("bumpless", True) else " (not bumpless)")
     written = 0
     for phase, joint, kind, fig_stats in wanted:
         sel = phases == phase
@@ -59,6 +65,10 @@ def main() -> int:
                      f"phase {fig_stats['phase_deg']:.1f}°")
         ax1.set_title(title, fontsize=10)
         ax2.plot(t, data[sel, c[f"u{joint}"]], "r", lw=1)
+        if swap_t is not None:
+            for ax in (ax1, ax2):
+                ax.axvline(swap_t, color="m", lw=1, ls="-.", label=swap_label if ax is ax1 else None)
+            ax1.legend(loc="best", fontsize=8)
         ax2.set_ylabel("voltage (V)")
         ax2.set_xlabel("time (s)")
         ax2.grid(True, alpha=0.4)

@@ -269,6 +269,16 @@ void write_report_md(const std::filesystem::path& dir, const nlohmann::json& s,
   std::ostringstream table;
   print_summary_table(table, s);
   md << "```\n" << table.str() << "```\n\n";
+  if (s.contains("swap")) {  // jointnet run --swap-at (issue 5); the plots mark it
+    const auto& w = s["swap"];
+    md << "Live gain swap in every phase at t = " << w["at_s"].get<double>() << " s (tick "
+       << w["activation_tick"].get<std::uint64_t>() << "), "
+       << (w["bumpless"].get<bool>() ? "bumpless" : "without bumpless transfer")
+       << (w["forced"].get<bool>() ? ", forced past the stability checks" : "") << ", new gains from "
+       << w["source"].get<std::string>()
+       << "; the vertical line on each plot marks it, and the phase traces (phases/*.trace.csv, "
+          "columns gv1..gvn) give the active gains version per joint per tick.\n\n";
+  }
   md << "Files: `summary.json` (every figure), `trace.csv` (per tick, per joint: reference, link and "
         "motor position true and measured, voltage), `logs/` (one log per process).\n\n";
   for (const auto& p : plots) md << "![" << p << "](" << p << ")\n\n";
