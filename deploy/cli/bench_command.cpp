@@ -142,17 +142,18 @@ std::pair<int, int> parse_slow_agent(const std::string& s, int n) {
 
 /// Runs jointnet-pingpong (both sides, the pong in a child process) with the run's profile,
 /// variant and real-time settings; returns its JSON.
-nlohmann::json run_pingpong(const LatencyBenchOptions& o, const QosChoice& q, int domain) {
-  const fs::path json_path = o.out / "pingpong.json";
+nlohmann::json run_pingpong(const LatencyBenchOptions& o, const QosChoice& q, int domain,
+                            const dds::RealtimeOptions& realtime, const std::string& tag) {
+  const fs::path json_path = o.out / (tag + ".json");
   std::vector<std::string> argv = {deploy::find_executable("jointnet-pingpong").string(),
                                    "--role", "both", "--profile", q.profile,
                                    "--qos-variant", q.variant, "--domain", std::to_string(domain),
                                    "--count", std::to_string(o.pingpong_count),
                                    "--warmup", "500", "--json", json_path.string()};
-  const auto rt = realtime_args(o.realtime);
+  const auto rt = realtime_args(realtime);
   argv.insert(argv.end(), rt.begin(), rt.end());
-  deploy::ChildProcess p("jointnet-pingpong", argv, o.out / "logs" / "pingpong.log",
-                         o.out / "logs" / "pingpong.out");
+  deploy::ChildProcess p("jointnet-pingpong", argv, o.out / "logs" / (tag + ".log"),
+                         o.out / "logs" / (tag + ".out"));
   const auto rc = p.wait_for(std::chrono::seconds(120));
   if (!rc) {
     p.stop();
@@ -238,7 +239,12 @@ void print_table(std::ostream& os, const nlohmann::json& r) {
   row("tick period", a["tick"]["period_us"]);
   const auto& ratio = r["loop_over_floor_p50"];
   os << "  loop p50 / ping-pong p50 = " << (ratio.is_null() ? std::string("-") : fmt(ratio.get<double>(), 2))
-     << " (target <= 1.3: " << (r["target_met"].get<bool>() ? "met" : "NOT met") << ")\n";
+     << " (target <= 1.3: " << (r["target_met"].get<bool>() ? "met" : "NOT met") << ")";
+  if (r["pingpong_no_rt"] != r["pingpong"] && !r["loop_over_floor_no_rt_p50"].is_null())
+    os << "; ping-pong without the real-time settings p50 "
+       << fmt(r["pingpong_no_rt"]["rtt_us"]["p50"].get<double>()) << " us, loop / that = "
+       << fmt(r["loop_over_floor_no_rt_p50"].get<double>(), 2);
+  os << "\n";
   os << "  tick period mean " << fmt(a["tick"]["period_mean_us"].get<double>(), 2) << " us, stddev "
      << fmt(a["tick"]["period_stddev_us"].get<double>(), 2) << " us, overruns "
      << a["tick"]["overruns"].get<std::uint64_t>() << "\n";
@@ -279,7 +285,12 @@ void run_latency_bench(const LatencyBenchOptions& o) {
 
   // 1. The floor, in the same run, same profile / variant / types / real-time settings.
   if (!o.quiet) std::cerr << "ping-pong floor (" << o.pingpong_count << " round trips)...\n";
-  const nlohmann::json pingpong = run_pingpong(o, q, domain);
+  const nlohmann::json pingpong = run_pingpong(o, q, domain, o.realtime, "pingpong");
+  // With real-time settings, also the floor without them: on some machines (this 2-vCPU VM)
+  // SCHED_FIFO itself changes the ping-pong's round trip, and the reader should see by how much.
+  const bool rt_requested = o.realtime.rt_priority > 0 || !o.realtime.cpus.empty() || o.realtime.mlockall;
+  const nlohmann::json pingpong_plain =
+      rt_requested ? run_pingpong(o, q, domain, dds::RealtimeOptions{}, "pingpong_no_rt") : pingpong;
 
   // 2. The system, realtime, through the launcher.
   deploy::RunOptions a;
@@ -333,6 +344,7 @@ void run_latency_bench(const LatencyBenchOptions& o) {
   if (slow) r["slow_agent"] = {{"joint", slow->first}, {"delay_us", slow->second}};
   r["machine"] = machine_json();
   r["pingpong"] = pingpong;
+  r["pingpong_no_rt"] = pingpong_plain;
   r["analysis"] = deploy::to_json(an);
   const auto& ps = phase.plant_summary;
   r["plant"] = {{"missed_commands", ps.value("missed_commands", nlohmann::json())},
@@ -348,6 +360,9 @@ void run_latency_bench(const LatencyBenchOptions& o) {
   r["loop_over_floor_p50"] = std::isfinite(ratio) ? nlohmann::json(ratio) : nlohmann::json(nullptr);
   r["target_loop_over_floor_p50"] = 1.3;
   r["target_met"] = std::isfinite(ratio) && ratio <= 1.3;
+  const double ratio_plain = loop_p50 / pingpong_plain["rtt_us"].value("p50", NAN);
+  r["loop_over_floor_no_rt_p50"] =
+      std::isfinite(ratio_plain) ? nlohmann::json(ratio_plain) : nlohmann::json(nullptr);
   r["run_passed"] = outcome.passed;
   fs::path trace_csv;
   for (const auto& e : fs::directory_iterator(o.out / "phases"))
