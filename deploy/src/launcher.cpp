@@ -31,16 +31,6 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
-dds::ReferenceKind to_dds(agents::ReferenceKind k) {
-  switch (k) {
-    case agents::ReferenceKind::kStep: return dds::ReferenceKind::kStep;
-    case agents::ReferenceKind::kSine: return dds::ReferenceKind::kSine;
-    case agents::ReferenceKind::kCosine: return dds::ReferenceKind::kCosine;
-    case agents::ReferenceKind::kHold: break;
-  }
-  return dds::ReferenceKind::kHold;
-}
-
 }  // namespace
 
 int pick_domain(int requested) {
@@ -78,16 +68,8 @@ class Conductor {
                                  " did not subscribe to its reference within " +
                                  std::to_string(timeout.count()) + " s");
       }
-      const auto& r = phase.references[static_cast<std::size_t>(i)];
-      dds::ReferenceSample s;
-      s.joint_id = static_cast<std::uint16_t>(i + 1);
-      s.version = version;
-      s.kind = to_dds(r.kind);
-      s.amplitude_rad = r.amplitude_rad;
-      s.frequency_hz = r.frequency_hz;
-      s.offset_rad = r.offset_rad;
-      s.period_s = r.period_s;
-      s.start_tick = r.start_tick;
+      const dds::ReferenceSample s = reference_sample(phase.references[static_cast<std::size_t>(i)],
+                                                      static_cast<std::uint16_t>(i + 1), version);
       if (!references_[static_cast<std::size_t>(i)]->write(s)) {
         throw std::runtime_error("DDS refused the reference of joint " + std::to_string(i + 1));
       }
