@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "agent_node.hpp"
+#include "jointnet/dds/realtime_cli.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"jointnet-agent: the decentralized controller of one joint, as a DDS participant"};
@@ -26,11 +27,7 @@ int main(int argc, char** argv) {
                "no effect (kept for compatibility): the agent reads its joint's own topics, "
                "no content filter, and drops samples of other joints in code");
   app.add_flag("--quiet", o.quiet, "log only errors");
-  app.add_option("--rt-priority", o.realtime.rt_priority,
-                 "SCHED_FIFO priority 1..99 for this process (0: off); reported, not fatal if refused")
-      ->check(CLI::Range(0, 99));
-  app.add_option("--cpus", o.realtime.cpus, "CPU affinity list, e.g. 0 or 0,1 or 0-1");
-  app.add_flag("--mlockall", o.realtime.mlockall, "lock all memory (mlockall); reported if refused");
+  jointnet::dds::add_realtime_options(app, o.realtime);
   CLI11_PARSE(app, argc, argv);
   try {
     jointnet::dds::Notifier wake;

@@ -22,6 +22,7 @@
 
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/dds/realtime.hpp"
+#include "jointnet/dds/realtime_cli.hpp"
 #include "jointnet/dds/shutdown.hpp"
 
 extern char** environ;
@@ -163,10 +164,7 @@ int main(int argc, char** argv) {
   app.add_option("--qos-variant", o.qos_variant,
                  "loop QoS variant of the state/command profiles: reliable (default), best_effort, "
                  "datasharing, datasharing_best_effort (default $JOINTNET_QOS_VARIANT)");
-  app.add_option("--rt-priority", o.realtime.rt_priority, "SCHED_FIFO priority 1..99 (0: off)")
-      ->check(CLI::Range(0, 99));
-  app.add_option("--cpus", o.realtime.cpus, "CPU affinity list, e.g. 0 or 0,1 or 0-1");
-  app.add_flag("--mlockall", o.realtime.mlockall, "lock all memory (mlockall)");
+  add_realtime_options(app, o.realtime);
   app.add_option("--count", o.count, "measured round trips")->check(CLI::PositiveNumber);
   app.add_option("--warmup", o.warmup, "unmeasured round trips first")->check(CLI::NonNegativeNumber);
   app.add_option("--timeout-ms", o.timeout_ms, "discovery timeout (ms)")->check(CLI::PositiveNumber);

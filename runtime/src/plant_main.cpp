@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "jointnet/runtime/plant_node.hpp"
+#include "jointnet/dds/realtime_cli.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"jointnet-plant: the nonlinear arm (CVODE) behind DDS, in lockstep or realtime"};
@@ -43,11 +44,7 @@ int main(int argc, char** argv) {
   app.add_flag("--require-gains", o.require_gains,
                "before tick 0, also wait until every agent reports active gains (AgentStatus)");
   app.add_flag("--quiet", o.quiet, "log only warnings and errors");
-  app.add_option("--rt-priority", o.realtime.rt_priority,
-                 "SCHED_FIFO priority 1..99 for this process (0: off); reported, not fatal if refused")
-      ->check(CLI::Range(0, 99));
-  app.add_option("--cpus", o.realtime.cpus, "CPU affinity list, e.g. 0 or 0,1 or 0-1");
-  app.add_flag("--mlockall", o.realtime.mlockall, "lock all memory (mlockall); reported if refused");
+  jointnet::dds::add_realtime_options(app, o.realtime);
   CLI11_PARSE(app, argc, argv);
   o.mode = mode == "realtime" ? jointnet::runtime::PlantMode::kRealtime
                               : jointnet::runtime::PlantMode::kLockstep;
