@@ -1,7 +1,7 @@
 # jointnet::deploy: the launcher (runs an experiment as separate processes over DDS) and what it
 # computes from a run (metrics, percentiles, reports); the computations are testable alone.
 add_library(jointnet_deploy src/metrics.cpp src/latency.cpp src/experiment.cpp src/process.cpp src/report.cpp
-                            src/launcher.cpp)
+                            src/launcher.cpp src/delay_sweep.cpp)
 add_library(jointnet::deploy ALIAS jointnet_deploy)
 target_include_directories(jointnet_deploy PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                   $<INSTALL_INTERFACE:include>)

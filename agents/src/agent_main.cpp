@@ -27,9 +27,15 @@ int main(int argc, char** argv) {
                "no effect (kept for compatibility): the agent reads its joint's own topics, "
                "no content filter, and drops samples of other joints in code");
   app.add_flag("--quiet", o.quiet, "log only errors");
+  std::string impair;
+  app.add_option("--impair", impair,
+                 "inject delay/jitter/loss into this agent's readers, e.g. "
+                 "delay=2ms,jitter=0.5ms,loss=1%[,dist=normal][,seed=N][,order=free][,topic=state]"
+                 " (idl/include/jointnet/dds/impairment.hpp)");
   jointnet::dds::add_realtime_options(app, o.realtime);
   CLI11_PARSE(app, argc, argv);
   try {
+    o.impairment = jointnet::dds::parse_impairment(impair, "--impair");
     jointnet::dds::Notifier wake;
     jointnet::dds::ShutdownSignal shutdown(wake);  // before any DDS thread exists
     return jointnet::agents::run_agent(o, wake, shutdown);

@@ -29,8 +29,12 @@ class Agent {
   Agent(const AgentOptions& o, dds::Notifier& wake)
       : o_(o),
         wake_(wake),
-        participant_({"jointnet-agent-" + std::to_string(o.joint), dds::resolve_domain(o.domain),
-                      o.qos_file, o.profile}),
+        participant_([&] {
+          dds::ParticipantOptions p{"jointnet-agent-" + std::to_string(o.joint),
+                                    dds::resolve_domain(o.domain), o.qos_file, o.profile};
+          p.impairment = o.impairment;
+          return p;
+        }()),
         states_(participant_, dds::JointTopic{o.joint}, &wake),
         gains_(participant_, dds::JointTopic{o.joint}, &wake),
         references_(participant_, dds::JointTopic{o.joint}, &wake),
@@ -44,6 +48,11 @@ class Agent {
         gains_.topic_name().c_str(), references_.topic_name().c_str(),
         commits_.topic_name().c_str(), commands_.topic_name().c_str(),
         status_.topic_name().c_str());
+    if (o.impairment.active())
+      log("impairment %s (seed %llu) on:%s%s%s%s", dds::describe(o.impairment).c_str(),
+          static_cast<unsigned long long>(o.impairment.seed), states_.impaired() ? " state" : "",
+          gains_.impaired() ? " gains" : "", references_.impaired() ? " reference" : "",
+          commits_.impaired() ? " commit" : "");
   }
 
   int run(const dds::ShutdownSignal& shutdown) {

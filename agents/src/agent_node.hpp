@@ -18,6 +18,7 @@ struct AgentOptions {
   int status_period_ms = 100;      // periodic AgentStatus (also sent on every change)
   int test_delay_us = 0;           // test hook: extra busy compute time per tick
   bool quiet = false;              // no per-event log lines (errors are still logged)
+  dds::ImpairmentSpec impairment;  // --impair: delay/jitter/loss on the readers it selects
   dds::RealtimeOptions realtime;   // applied by run_agent before any DDS thread; outcome logged
 };
 

@@ -44,11 +44,17 @@ int main(int argc, char** argv) {
   app.add_flag("--require-gains", o.require_gains,
                "before tick 0, also wait until every agent reports active gains (AgentStatus)");
   app.add_flag("--quiet", o.quiet, "log only warnings and errors");
+  std::string impair;
+  app.add_option("--impair", impair,
+                 "inject delay/jitter/loss into the plant's readers, e.g. "
+                 "delay=2ms,jitter=0.5ms,loss=1%[,dist=normal][,seed=N][,order=free][,topic=command]"
+                 " (idl/include/jointnet/dds/impairment.hpp)");
   jointnet::dds::add_realtime_options(app, o.realtime);
   CLI11_PARSE(app, argc, argv);
   o.mode = mode == "realtime" ? jointnet::runtime::PlantMode::kRealtime
                               : jointnet::runtime::PlantMode::kLockstep;
   try {
+    o.impairment = jointnet::dds::parse_impairment(impair, "--impair");
     jointnet::dds::Notifier wake;
     jointnet::dds::ShutdownSignal shutdown(wake);  // before any DDS thread exists
     return jointnet::runtime::run_plant(o, wake, shutdown);

@@ -65,7 +65,12 @@ class PlantNode {
         rt_(std::move(rt)),
         model_(plant::RobotModel::load(o.robot)),
         n_(model_.num_joints()),
-        participant_({"jointnet-plant", dds::resolve_domain(o.domain), o.qos_file, o.profile}),
+        participant_([&] {
+          dds::ParticipantOptions p{"jointnet-plant", dds::resolve_domain(o.domain), o.qos_file,
+                                    o.profile};
+          p.impairment = o.impairment;
+          return p;
+        }()),
         states_(participant_, n_),
         commands_(participant_, n_, &wake, dds::CommandTopic::kReaderProfile, 64),
         status_(participant_, n_, &wake, dds::StatusTopic::kReaderProfile, 16),
@@ -93,6 +98,11 @@ class PlantNode {
         model_.name().c_str(), n_, T, o.mode == PlantMode::kLockstep ? "lockstep" : "realtime",
         static_cast<unsigned long long>(ticks_), participant_.domain(),
         participant_.profile().c_str(), participant_.qos_file().string().c_str());
+    if (o.impairment.active())
+      log("impairment %s (seed %llu) on %s%s", dds::describe(o.impairment).c_str(),
+          static_cast<unsigned long long>(o.impairment.seed),
+          commands_.at(1).impaired() ? "the command readers" : "no command reader",
+          status_.at(1).impaired() ? " and the status readers" : "");
   }
 
   int run(const dds::ShutdownSignal& shutdown) {
@@ -390,6 +400,19 @@ class PlantNode {
                     {"error", item.error}});
     j["realtime"] = rt;
     j["foreign_commands"] = foreign_;
+    if (o_.impairment.active()) {  // the shim's counters over the command readers
+      dds::ImpairmentCounts sum;
+      for (int i = 1; i <= n_; ++i) {
+        const auto c = commands_.at(static_cast<std::uint16_t>(i)).impairment_counts();
+        sum.received += c.received;
+        sum.dropped += c.dropped;
+        sum.released += c.released;
+        sum.overflows += c.overflows;
+      }
+      j["impairment"] = {{"spec", dds::describe(o_.impairment)}, {"seed", o_.impairment.seed},
+                         {"commands_received", sum.received}, {"commands_dropped", sum.dropped},
+                         {"commands_released", sum.released}, {"overflows", sum.overflows}};
+    }
     if (o_.mode == PlantMode::kRealtime) {
       std::uint64_t missed = 0;
       for (auto m : missed_) missed += m;

@@ -27,6 +27,9 @@ struct PlantNodeOptions {
   int discovery_timeout_ms = 20000;  ///< wait for n agents (state readers and command writers)
   bool require_gains = false;        ///< also wait until every agent reports active gains
   bool quiet = false;
+  /// --impair: delay/jitter/loss injected into the plant's readers (command and status topics)
+  /// that the spec selects (jointnet/dds/impairment.hpp); off by default.
+  dds::ImpairmentSpec impairment;
   /// SCHED_FIFO / affinity / mlockall, applied by run_plant before any DDS thread exists; the
   /// outcome is logged and reported in the JSON summary ("realtime"), a refusal is not an error.
   dds::RealtimeOptions realtime;
