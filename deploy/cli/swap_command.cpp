@@ -11,10 +11,13 @@
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include "commands.hpp"
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/designer/design.hpp"
+#include "jointnet/designer/errors.hpp"
 #include "jointnet/designer/swap_checks.hpp"
 #include "jointnet/plant/robot_model.hpp"
 #include "jointnet/runtime/swap_client.hpp"
@@ -40,6 +43,9 @@ struct Options {
   std::string profile = dds::kDefaultParticipantProfile;
   std::string gains_out;
   bool quiet = false;
+  int repeat = 1;                ///< swaps to run, alternating the set and alternate_with
+  std::string alternate_with;    ///< the second set of a repeated swap (a gains file)
+  int interval_ms = 500;         ///< pause between repeated swaps
 };
 
 int exit_code(dds::SwapOutcome o) {
@@ -64,47 +70,72 @@ int run(const Options& o, std::int64_t start_ns) {
   // 2. Local checks: shape, values, bounds and the new closed loop on the designer's linear model.
   //    The designer node checks again, with the running set for the one-joint-late mixed sets.
   const auto weights = jd::load_design_weights(o.robot, n);
+  const std::int64_t loaded_ns = dds::monotonic_ns();
   const jd::SwapCheck check =
       jd::check_swap(jd::augmented_model_for(robot, weights), k, {}, bounds, o.force);
+  const std::int64_t checked_ns = dds::monotonic_ns();
   if (!check.accepted) {
     std::cerr << "jointnet swap: " << check.message << "\n";
     return 2;
   }
   if (!o.quiet) std::cerr << "jointnet swap: local " << check.message << "\n";
-  // 3. The request.
-  dds::SwapRequestSample req;
-  req.request_id = runtime::new_swap_request_id();
-  req.num_joints = static_cast<std::uint16_t>(n);
-  req.k = k;
-  if (!o.bounds.empty()) req.bounds.assign(bounds.max_abs.begin(), bounds.max_abs.end());
-  req.bumpless = !o.no_bumpless;
-  req.force = o.force;
-  req.lead_ticks = o.lead_ticks;
-  req.activation_tick = o.activation_tick;
-  req.stage_timeout_ms = o.stage_timeout_ms;
-  req.client_start_ns = start_ns;
+  // 3. The requests (one, or `repeat` alternating with a second set, on one participant).
+  std::vector<double> k_alt;
+  if (!o.alternate_with.empty()) {
+    k_alt = jd::flatten(jd::swap_gain_set(robot, o.robot, {o.alternate_with, "", ""}));
+    const jd::SwapCheck c2 = jd::check_swap(jd::augmented_model_for(robot, weights), k_alt, {},
+                                            bounds, o.force);
+    if (!c2.accepted) {
+      std::cerr << "jointnet swap: --alternate-with " << o.alternate_with << ": " << c2.message
+                << "\n";
+      return 2;
+    }
+  } else if (o.repeat > 1) {
+    throw jd::ConfigError("--repeat " + std::to_string(o.repeat) + " needs --alternate-with FILE");
+  }
   dds::ParticipantOptions po;
   po.name = "jointnet-swap";
   po.domain = dds::resolve_domain(o.domain);
   po.qos_file = o.qos_file;
   po.profile = o.profile;
   dds::Participant participant(po);
-  const std::int64_t send_ns = dds::monotonic_ns();
-  const dds::SwapReplySample r =
-      runtime::request_swap(participant, req, std::chrono::milliseconds(o.discovery_timeout_ms),
-                            std::chrono::milliseconds(o.timeout_ms));
-  const std::int64_t reply_ns = dds::monotonic_ns();
-  const int code = exit_code(r.outcome);
-  std::ostream& out = code == 0 ? std::cout : std::cerr;
-  out << "jointnet swap: " << dds::to_string(r.outcome);
-  if (r.version > 0) out << " v" << r.version;
-  if (r.activation_tick > 0) out << " at tick " << r.activation_tick;
-  out << ": " << r.message << "\n";
-  // One machine-readable line (CLOCK_MONOTONIC ns) for benchmarks and scripts.
-  std::cout << "swap_result outcome=" << dds::to_string(r.outcome) << " version=" << r.version
-            << " activation_tick=" << r.activation_tick << " start_ns=" << start_ns
-            << " send_ns=" << send_ns << " commit_ns=" << r.commit_ns << " reply_ns=" << reply_ns
-            << "\n";
+  const std::int64_t participant_ns = dds::monotonic_ns();
+  runtime::SwapClient client(participant);
+  int code = 0;
+  for (int i = 0; i < o.repeat; ++i) {
+    const std::int64_t this_start = i == 0 ? start_ns : dds::monotonic_ns();
+    dds::SwapRequestSample req;
+    req.request_id = runtime::new_swap_request_id();
+    req.num_joints = static_cast<std::uint16_t>(n);
+    req.k = i % 2 == 0 ? k : k_alt;
+    if (!o.bounds.empty()) req.bounds.assign(bounds.max_abs.begin(), bounds.max_abs.end());
+    req.bumpless = !o.no_bumpless;
+    req.force = o.force;
+    req.lead_ticks = o.lead_ticks;
+    req.activation_tick = o.activation_tick;
+    req.stage_timeout_ms = o.stage_timeout_ms;
+    req.client_start_ns = this_start;
+    std::int64_t send_ns = 0;  // after the designer node was discovered
+    const dds::SwapReplySample r =
+        client.request(req, std::chrono::milliseconds(o.discovery_timeout_ms),
+                       std::chrono::milliseconds(o.timeout_ms), &send_ns);
+    const std::int64_t reply_ns = dds::monotonic_ns();
+    code = std::max(code, exit_code(r.outcome));
+    std::ostream& out = r.outcome == dds::SwapOutcome::kCommitted ? std::cout : std::cerr;
+    out << "jointnet swap: " << dds::to_string(r.outcome);
+    if (r.version > 0) out << " v" << r.version;
+    if (r.activation_tick > 0) out << " at tick " << r.activation_tick;
+    out << ": " << r.message << "\n";
+    // One machine-readable line (CLOCK_MONOTONIC ns) for benchmarks and scripts.
+    std::cout << "swap_result outcome=" << dds::to_string(r.outcome) << " version=" << r.version
+              << " activation_tick=" << r.activation_tick << " start_ns=" << this_start;
+    if (i == 0)
+      std::cout << " loaded_ns=" << loaded_ns << " checked_ns=" << checked_ns
+                << " participant_ns=" << participant_ns;
+    std::cout << " send_ns=" << send_ns << " commit_ns=" << r.commit_ns << " reply_ns=" << reply_ns
+              << std::endl;
+    if (i + 1 < o.repeat) std::this_thread::sleep_for(std::chrono::milliseconds(o.interval_ms));
+  }
   return code;
 }
 
@@ -150,6 +181,13 @@ void add_swap_command(CLI::App& app) {
   cmd->add_option("--qos-file", o->qos_file, "QoS profile XML");
   cmd->add_option("--profile", o->profile, "participant profile")->capture_default_str();
   cmd->add_flag("--quiet", o->quiet, "print only the outcome");
+  cmd->add_option("--repeat", o->repeat,
+                  "run this many swaps on one DDS participant, alternating --gains/--weights/--set "
+                  "with --alternate-with (benchmarks; exit code: the worst outcome)")
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--alternate-with", o->alternate_with, "--repeat: the second gains file");
+  cmd->add_option("--interval-ms", o->interval_ms, "--repeat: pause between swaps (ms)")
+      ->check(CLI::Range(0, 3600000))->capture_default_str();
   cmd->callback([o] {
     const std::int64_t start_ns = dds::monotonic_ns();
     if (o->source.gains_file.empty() && o->source.weights_file.empty() && o->source.set.empty())

@@ -101,6 +101,47 @@
       </rtps>
     </participant>
 
+    <participant profile_name="jointnet_coordinator">
+      <!-- jointnet_default, plus a 100 ms participant announcement period (instead of 1 s): the
+           designer node uses it (when the file has it), so that a short-lived `jointnet swap`
+           client discovers the designer in ~0.1 s instead of up to 1 s (Fast DDS 2.9 answers a
+           new participant only with its next periodic announcement). Costs a few small SPDP
+           datagrams per second on loopback. -->
+      <rtps>
+        <userTransports>
+          <transport_id>jointnet_shm</transport_id>
+          <transport_id>jointnet_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>SIMPLE</discoveryProtocol>
+            <leaseDuration>
+              <sec>10</sec>
+            </leaseDuration>
+            <leaseAnnouncement>
+              <sec>0</sec>
+              <nanosec>100000000</nanosec>
+            </leaseAnnouncement>
+          </discovery_config>
+          <metatrafficUnicastLocatorList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
     <participant profile_name="udp_only">
       <rtps>
         <userTransports>

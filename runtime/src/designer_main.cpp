@@ -25,7 +25,9 @@ int main(int argc, char** argv) {
   app.add_option("--domain", o.domain, "DDS domain id (default $JOINTNET_DOMAIN or 0)")
       ->check(CLI::Range(0, 232));
   app.add_option("--qos-file", o.qos_file, "QoS profile XML");
-  app.add_option("--profile", o.profile, "participant profile")->capture_default_str();
+  app.add_option("--profile", o.profile,
+                 "participant profile (default: jointnet_coordinator if the QoS file has it, else "
+                 "jointnet_default)");
   app.add_option("--exit-after-ack-ms", o.exit_after_ack_ms,
                  "exit 0 once every agent runs the gains (exit 2 after this long); 0: stay up")
       ->check(CLI::Range(0, 3600000));

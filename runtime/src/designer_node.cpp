@@ -8,6 +8,9 @@
 #include <sstream>
 #include <vector>
 
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+
 #include "jointnet/designer/design.hpp"
 #include "jointnet/designer/gains_file.hpp"
 #include "jointnet/designer/swap_checks.hpp"
@@ -20,6 +23,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
+
+constexpr const char* kCoordinatorProfile = "jointnet_coordinator";
 
 void say(bool quiet, const std::string& text) {
   if (!quiet) std::fprintf(stderr, "[jointnet-designer] %s\n", text.c_str());
@@ -56,12 +61,24 @@ designer::GainSet gains_for(const DesignerNodeOptions& o, const plant::RobotMode
   return g;
 }
 
+/// The participant profile: o.profile if given, else kCoordinatorProfile if the QoS file has it
+/// (faster announcements, so that swap clients discover this node quickly), else the default.
 dds::ParticipantOptions participant_options(const DesignerNodeOptions& o) {
   dds::ParticipantOptions po;
   po.name = "jointnet-designer";
   po.domain = dds::resolve_domain(o.domain);
   po.qos_file = o.qos_file;
   po.profile = o.profile;
+  if (po.profile.empty()) {
+    po.profile = dds::kDefaultParticipantProfile;
+    auto* factory = eprosima::fastdds::dds::DomainParticipantFactory::get_instance();
+    eprosima::fastdds::dds::DomainParticipantQos qos;
+    if (factory->load_XML_profiles_file(dds::find_qos_file(o.qos_file).string()) ==
+            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK &&
+        factory->get_participant_qos_from_profile(kCoordinatorProfile, qos) ==
+            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      po.profile = kCoordinatorProfile;
+  }
   return po;
 }
 
@@ -104,6 +121,10 @@ class TickEstimate {
     return tick_ + static_cast<std::uint64_t>(per_ns_ * static_cast<double>(dt));
   }
   double ticks_per_s() const { return per_ns_ * 1e9; }
+  /// A tick was seen in the last 500 ms.
+  bool running(std::int64_t now_ns) const { return seen_ && now_ns - ns_ <= 500'000'000; }
+  /// A tick was ever seen.
+  bool ever_ran() const { return seen_; }
 
  private:
   bool seen_ = false;
@@ -375,8 +396,13 @@ class DesignerNode {
                        std::to_string(s.activation_tick) + " (commit arrived late)");
       return;
     }
-    // The deadline counts from when the activation tick is due.
-    if (ticks_.at(dds::monotonic_ns()) < s.activation_tick) s.deadline = now + std::chrono::milliseconds(o_.confirm_timeout_ms);
+    // The deadline counts from when the activation tick is due: pushed back while the loop runs
+    // towards it (or, for an explicit tick already answered, while the loop has not started yet).
+    // A loop that stopped before the tick times out (SWAP_LATE) instead of blocking later swaps.
+    const std::int64_t now_ns = dds::monotonic_ns();
+    if (ticks_.at(now_ns) < s.activation_tick &&
+        (ticks_.running(now_ns) || (s.replied && !ticks_.ever_ran())))
+      s.deadline = now + std::chrono::milliseconds(o_.confirm_timeout_ms);
     if (now >= s.deadline)
       finish(s, dds::SwapOutcome::kLate,
              "committed v" + std::to_string(s.version) + " at tick " +

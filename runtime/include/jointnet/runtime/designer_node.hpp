@@ -40,7 +40,9 @@ struct DesignerNodeOptions {
   std::uint64_t activation_tick = 0;
   std::optional<int> domain;
   std::string qos_file;
-  std::string profile = dds::kDefaultParticipantProfile;
+  /// Participant profile; empty: "jointnet_coordinator" if the QoS file has it (the default
+  /// profile with 100 ms announcements, so swap clients discover the node fast), else the default.
+  std::string profile;
   int exit_after_ack_ms = 0;  ///< > 0: exit once every agent reports `version` active (exit 0)
                               ///  or this time passed (exit 2); 0: stay up until a signal
   std::uint32_t default_lead_ticks = 20;  ///< swap activation = current tick + this (periods)
