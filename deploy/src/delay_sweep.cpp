@@ -191,6 +191,7 @@ std::vector<double> parse_delay_list(const std::string& text, const std::string&
                                 (unit.empty() ? std::string("no unit (put ns, us, ms or s on the last item, e.g. 0,1,2,5ms)")
                                               : "unknown unit '" + unit + "' (expected ns, us, ms or s)"));
   };
+  if (!last_unit.empty()) scale_of(last_unit, items.back());  // a bad unit is named where it is
   std::vector<double> out;
   for (const auto& it : items) {
     const std::string unit = split(it, x);

@@ -1,0 +1,139 @@
+// `jointnet bench delay` end to end (issue 6): a short sweep (no injected delay and a large one,
+// beyond the predicted margin) over real processes and DDS in realtime mode. The large delay must
+// degrade the response in the direction the prediction says: predicted unstable (spectral radius
+// > 1 at that delay) and measured unstable, with a larger tracking error, while the undelayed loop
+// is stable in both and its measured step response is close to the predicted one. Also: the
+// shim's counters, the effective delay (injected + the loop's own latency), and bad input of the
+// --impair options on every entry point.
+#include <gtest/gtest.h>
+#include <gmock/gmock.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "jointnet/dds/shm_cleanup.hpp"
+
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+const std::string kBin = std::string(JOINTNET_BINARY_DIR);
+
+struct Result {
+  int exit_code;
+  std::string output;
+};
+
+Result run(const std::string& cmdline) {
+  const std::string cmd = cmdline + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = p ? pclose(p) : -1;
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+int count_nodes(int domain) {
+  const std::string cmd = "pgrep -c -f 'jointnet-(agent|plant|designer) .*--domain " +
+                          std::to_string(domain) + "( |$)'";
+  FILE* p = popen(cmd.c_str(), "r");
+  int n = 0;
+  if (p) {
+    if (fscanf(p, "%d", &n) != 1) n = 0;
+    pclose(p);
+  }
+  return n;
+}
+
+TEST(BenchDelay, LargeDelayDegradesTheResponseAsPredicted) {
+  const int domain = 224;
+  const fs::path out = fs::temp_directory_path() / ("jointnet_bench_delay_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const auto r = run(kBin + "/deploy/jointnet bench delay --delays 0,20ms --no-refine --duration 5.5 "
+                            "--no-plots --domain " + std::to_string(domain) + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(count_nodes(domain), 0);
+  std::ifstream in(out / "delay_sweep.json");
+  const auto s = nlohmann::json::parse(in);
+  const auto& pm = s["predicted_margin"];
+  // The prediction: margin from the frequency response = the brute-force margin, and 20 ms is
+  // beyond it.
+  EXPECT_EQ(pm["margin_samples"], pm["brute_force_margin_samples"]);
+  ASSERT_GT(pm["margin_samples"].get<int>(), 1);
+  ASSERT_LT(pm["critical_delay_s"].get<double>(), 0.020);
+  ASSERT_EQ(s["points"].size(), 2u);
+  const auto& p0 = s["points"][0];
+  const auto& p20 = s["points"][1];
+  ASSERT_FALSE(p0.contains("error")) << p0["error"];
+  ASSERT_FALSE(p20.contains("error")) << p20["error"];
+  const auto& m0 = p0["measured"];
+  const auto& m20 = p20["measured"];
+  // Effective delay: the loop's own latency without injection (a fraction of a few periods on a
+  // loaded machine), injected + that with it.
+  const double e0 = m0["effective_delay_s"].get<double>(), e20 = m20["effective_delay_s"].get<double>();
+  EXPECT_GT(e0, 0.0);
+  EXPECT_LT(e0, 0.005);
+  EXPECT_GE(e20, 0.020);
+  EXPECT_LT(e20, 0.020 + 0.005);
+  // The shim held every command (none dropped: no loss asked) on the plant's command readers.
+  ASSERT_TRUE(m20.contains("impairment")) << m20.dump();
+  EXPECT_GT(m20["impairment"]["commands_released"].get<long>(), 1000);
+  EXPECT_EQ(m20["impairment"]["commands_dropped"].get<long>(), 0);
+  EXPECT_FALSE(m0.contains("impairment"));  // no delay: the shim is off
+  // Direction: predicted stable at 0 and unstable at 20 ms; measured the same.
+  EXPECT_TRUE(p0["predicted"]["stable"].get<bool>());
+  EXPECT_FALSE(p20["predicted"]["stable"].get<bool>());
+  EXPECT_GT(p20["predicted"]["spectral_radius"].get<double>(), p0["predicted"]["spectral_radius"].get<double>());
+  EXPECT_TRUE(m0["stable"].get<bool>()) << m0["reason"];
+  EXPECT_FALSE(m20["stable"].get<bool>()) << m20.dump();
+  EXPECT_GT(m20["rms_error_rad_mean"].get<double>(), m0["rms_error_rad_mean"].get<double>());
+  // The undelayed step: measured overshoot close to the linear prediction (nonlinear arm, real
+  // sensors and the loop's own latency make the difference; the paper's figures are 6-17 %).
+  for (int j = 0; j < 4; ++j) {
+    const auto& mj = m0["joints"][j]["step"];
+    const auto& pj = p0["predicted"]["joints"][j]["step"];
+    ASSERT_TRUE(mj.is_object() && pj.is_object()) << j;
+    EXPECT_NEAR(mj["overshoot_pct"].get<double>(), pj["overshoot_pct"].get<double>(), 6.0) << "joint " << j + 1;
+  }
+  std::ifstream md(out / "delay_sweep.md");
+  std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_THAT(text, HasSubstr("| 20.0 |"));
+  EXPECT_THAT(text, HasSubstr("**unstable**"));
+  fs::remove_all(out);
+  jointnet::dds::clean_shm();
+}
+
+TEST(BenchDelay, BadImpairmentInputIsRejectedWithTheOptionAndValue) {
+  auto r = run(kBin + "/deploy/jointnet bench delay --delays 0,5parsecs --out /tmp/unused_delay_out");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("--delays item '5parsecs'"));
+  r = run(kBin + "/deploy/jointnet bench delay --delays 1,2 --out /tmp/unused_delay_out");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("no unit"));
+  r = run(kBin + "/deploy/jointnet bench delay --loss 120% --out /tmp/unused_delay_out");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("--loss"));
+  r = run(kBin + "/deploy/jointnet run --impair-plant delay=5 --out /tmp/unused_delay_out");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("--impair-plant 'delay=5'"));
+  r = run(kBin + "/deploy/jointnet run --impair-agents lag=1ms --out /tmp/unused_delay_out");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("unknown key 'lag'"));
+  r = run(kBin + "/agents/jointnet-agent --joint 1 --domain 225 --impair loss=150%");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--impair 'loss=150%'"));
+  r = run(kBin + "/runtime/jointnet-plant --domain 225 --impair delay=-2ms");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("must be >= 0"));
+  EXPECT_FALSE(fs::exists("/tmp/unused_delay_out/delay_sweep.json"));
+}
+
+}  // namespace
