@@ -47,6 +47,8 @@ void add_bench_delay_command(CLI::App& bench) {
   cmd->add_option("--seed", a->o.seed, "the shim's seed")->capture_default_str();
   cmd->add_flag("--no-refine", a->no_refine,
                 "do not add injected delays around the predicted margin (margin-1 .. margin+2 samples)");
+  cmd->add_flag("--ideal-sensors", a->o.ideal_sensors,
+                "turn every sensor model off (the loop the linear prediction models)");
   cmd->add_flag("--no-plots", a->no_plots, "skip delay_sweep.png");
   cmd->add_flag("--quiet", a->o.quiet, "print only the table");
   cmd->callback([a] {

@@ -21,6 +21,7 @@
 #include "jointnet/designer/weights.hpp"
 #include "jointnet/plant/errors.hpp"
 #include "jointnet/plant/robot_model.hpp"
+#include "jointnet/plant/sensors.hpp"
 
 namespace jointnet::deploy {
 namespace {
@@ -71,15 +72,15 @@ std::vector<double> column_filled(const runtime::TickMatrix& m, int j, std::size
 }
 
 /// The prediction of the linear model at `d` samples of loop delay.
-json predict_point(const designer::AugmentedModel& model, const Eigen::MatrixXd& K, int d,
+json predict_point(const designer::DelayLoop& model, int d,
                    double amplitude, double window_s, std::vector<double>* rms_out = nullptr) {
   const int n = model.num_joints;
   const double T = model.period_s;
   const int ticks = static_cast<int>(std::llround(window_s / T));
-  const double rho = designer::delayed_spectral_radius(model, K, d);
+  const double rho = designer::delayed_spectral_radius(model, d);
   json p{{"delay_samples", d}, {"spectral_radius", rho}, {"stable", rho < 1.0}};
   const auto resp = designer::delayed_step_response(
-      model, K, d, std::vector<double>(static_cast<std::size_t>(n), amplitude), ticks);
+      model, d, std::vector<double>(static_cast<std::size_t>(n), amplitude), ticks);
   json joints = json::array();
   double rms_sum = 0.0;
   for (int i = 0; i < n; ++i) {
@@ -231,12 +232,22 @@ json run_delay_sweep(const DelaySweepOptions& o) {
     designer::write_gains_yaml(gains_path, designer::load_gains_yaml(o.gains, n));
   }
   const Eigen::MatrixXd K = designer::gains_to_matrix(designer::load_gains_yaml(gains_path, n));
+  // The loop to predict: with the sensor models on, the agents see velocities from the plant's
+  // Butterworth differentiator, whose phase lag near the crossover costs delay margin.
+  const auto& sp = robot.sensors();
+  const bool filtered = !o.ideal_sensors && !sp.velocity_filter_ideal;
+  const designer::DelayLoop loop =
+      filtered ? [&] {
+        const plant::ButterworthDifferentiator bw(sp.velocity_filter_order, sp.velocity_filter_cutoff_hz, T);
+        return designer::velocity_filter_loop(model, K, bw.b(), bw.a());
+      }()
+               : designer::ideal_sensor_loop(model, K);
 
   // The prediction: margin from the frequency response, checked by brute force.
-  const designer::DelayMargin margin = designer::delay_margin(model, K);
+  const designer::DelayMargin margin = designer::delay_margin(loop);
   const bool finite_margin = margin.margin_samples >= 0 && margin.margin_samples < 1000;
   std::vector<double> radii;
-  const int brute = finite_margin ? designer::delay_margin_brute_force(model, K, margin.margin_samples + 2, &radii) : -1;
+  const int brute = finite_margin ? designer::delay_margin_brute_force(loop, margin.margin_samples + 2, &radii) : -1;
   const double window_s = o.duration_s - kSettleS;
   if (!o.quiet)
     std::cout << "predicted delay margin " << margin.margin_samples << " samples ("
@@ -260,7 +271,7 @@ json run_delay_sweep(const DelaySweepOptions& o) {
     const int dmax = std::max(static_cast<int>(std::ceil(delays.back() / T)) + 1,
                               finite_margin ? margin.margin_samples + 3 : 0);
     for (int d = 0; d <= dmax; ++d) {
-      const double rho = designer::delayed_spectral_radius(model, K, d);
+      const double rho = designer::delayed_spectral_radius(loop, d);
       curve.push_back({{"delay_samples", d}, {"spectral_radius", rho}});
     }
   }
@@ -283,6 +294,7 @@ json run_delay_sweep(const DelaySweepOptions& o) {
     ro.experiment = "step";
     ro.duration_s = o.duration_s;
     ro.amplitude_rad = o.amplitude_rad;
+    ro.ideal_sensors = o.ideal_sensors;
     ro.gains = gains_path.string();
     ro.out = o.out / ("delay_" + delay_label(D));
     ro.domain = o.domain;
@@ -344,8 +356,16 @@ json run_delay_sweep(const DelaySweepOptions& o) {
       const double y0 = q[std::min(k_step, rows - 1)];
       const auto m = try_step_metrics(t, q, uu, t_step, y0, o.amplitude_rad);
       double e = std::numeric_limits<double>::quiet_NaN();
+      // In deviations from the pre-step equilibrium, as the linear prediction: with the integrator
+      // on the motor position the link rests off r by the spring deflection before the step.
+      const double r0 = rr[k_step > 0 ? std::min(k_step, rows) - 1 : 0];
+      std::vector<double> rd(rows), qd(rows);
+      for (std::size_t k = 0; k < rows; ++k) {
+        rd[k] = rr[k] - r0;
+        qd[k] = q[k] - y0;
+      }
       try {
-        e = rms_error(t, rr, q, t_step);
+        e = rms_error(t, rd, qd, t_step);
       } catch (const std::invalid_argument&) {
       }
       rms_sum += e;
@@ -361,7 +381,7 @@ json run_delay_sweep(const DelaySweepOptions& o) {
     // The prediction at the nearest whole number of samples of the effective delay.
     const int d = std::isfinite(eff) ? static_cast<int>(std::llround(eff / T)) : static_cast<int>(std::llround(D / T));
     std::vector<double> prms;
-    json pred = predict_point(model, K, d, o.amplitude_rad, window_s, &prms);
+    json pred = predict_point(loop, d, o.amplitude_rad, window_s, &prms);
     pred["rms_error_rad_mean"] = num(prms.back());
     pt["predicted"] = pred;
     if (!o.quiet) {
@@ -416,6 +436,7 @@ json run_delay_sweep(const DelaySweepOptions& o) {
   sweep["loss"] = o.loss;
   sweep["seed"] = o.seed;
   sweep["rt_priority"] = o.rt_priority;
+  sweep["ideal_sensors"] = o.ideal_sensors;
   sweep["stability_rule"] = "unstable if non-finite, |u| >= 0.98 Vmax in the last second, or RMS(du) last second > " +
                             std::to_string(kGrowthUnstable) + " x RMS(du) over [step+0.5, step+1.5] s";
   sweep["predicted_margin"] = {{"margin_samples", margin.margin_samples},
@@ -425,6 +446,10 @@ json run_delay_sweep(const DelaySweepOptions& o) {
                                {"crossover_hz", num(margin.crossover_hz)},
                                {"phase_margin_deg", num(margin.phase_margin_deg)},
                                {"brute_force_margin_samples", brute},
+                               {"model", filtered ? "augmented model + the velocity estimator (Butterworth differentiator, order " +
+                                                        std::to_string(sp.velocity_filter_order) + ", " +
+                                                        std::to_string(sp.velocity_filter_cutoff_hz) + " Hz)"
+                                                  : "augmented model, ideal sensors"},
                                {"method", "frequency response: eigenvalues of K (zI - A)^-1 B on the unit circle"}};
   sweep["predicted_radius_by_delay"] = curve;
   sweep["measured_margin"] = mm;
@@ -464,7 +489,9 @@ std::string delay_sweep_markdown(const json& s) {
   const auto& pm = s["predicted_margin"];
   const auto& mm = s["measured_margin"];
   md << "# Delay sweep (" << s["robot"].get<std::string>() << ", T = " << s["period_s"].get<double>() * 1e3
-     << " ms, step " << f(s["amplitude_rad"], 4) << " rad on every joint)\n\n";
+     << " ms, step " << f(s["amplitude_rad"], 4) << " rad on every joint, "
+     << (s.value("ideal_sensors", false) ? "ideal sensors" : "sensor models on") << ")\n\n";
+  md << "Model: " << pm.value("model", std::string("?")) << ".  \n";
   md << "Predicted delay margin: **" << pm["margin_samples"] << " samples** (critical delay "
      << f(pm["critical_delay_samples"], 2) << " samples at " << f(pm["crossover_hz"], 2)
      << " Hz, phase margin " << f(pm["phase_margin_deg"], 1) << "°; brute force "
@@ -478,7 +505,8 @@ std::string delay_sweep_markdown(const json& s) {
   md << "Effective delay = median of where each command took effect after the start of the tick it "
         "answers (injected + the loop's own latency); the prediction is at its nearest whole sample. "
      << s["stability_rule"].get<std::string>() << ". Overshoot and settling are the mean over the joints "
-        "(\"—\" when unstable); RMS error of r − q after the step, mean over the joints.\n\n";
+        "(\"—\" when unstable); RMS error of r − q after the step in deviations from the pre-step "
+        "equilibrium (as the linear model), mean over the joints.\n\n";
   md << "| injected (ms) | effective (ms) | measured | growth | pred. d | pred. radius | predicted | "
         "overshoot % meas / pred | settling s meas / pred | RMS error mrad meas / pred |\n";
   md << "|---:|---:|---|---:|---:|---:|---|---|---|---|\n";

@@ -31,15 +31,11 @@ void check_delay(int d) {
 }
 
 /// Eigenvalues of L(e^{jω}) = K (e^{jω} I − A)⁻¹ B.
-Eigen::VectorXcd loop_eigenvalues(const AugmentedModel& m, const Eigen::MatrixXcd& Kc,
-                                  const Eigen::MatrixXcd& Ac, const Eigen::MatrixXcd& Bc,
-                                  double w) {
-  const int N = m.num_states();
+Eigen::VectorXcd loop_eigenvalues(const Eigen::MatrixXcd& Kc, const Eigen::MatrixXcd& Ac,
+                                  const Eigen::MatrixXcd& Bc, double w) {
   Eigen::MatrixXcd Z = -Ac;
   Z.diagonal().array() += std::polar(1.0, w);
-  const Eigen::MatrixXcd X = Z.partialPivLu().solve(Bc);
-  const Eigen::MatrixXcd L = Kc * X;
-  (void)N;
+  const Eigen::MatrixXcd L = Kc * Z.partialPivLu().solve(Bc);
   Eigen::ComplexEigenSolver<Eigen::MatrixXcd> es(L, false);
   return es.eigenvalues();
 }
@@ -51,46 +47,114 @@ Eigen::VectorXd sorted_magnitudes(const Eigen::VectorXcd& lambda) {
   return s;
 }
 
+void check_loop(const DelayLoop& l) {
+  const int S = l.num_states(), n = l.num_joints;
+  if (n < 1 || l.A.cols() != S || l.B.rows() != S || l.B.cols() != n || l.Br.rows() != S ||
+      l.Br.cols() != n || l.K.rows() != n || l.K.cols() != S || l.kpm.size() != n ||
+      static_cast<int>(l.q_index.size()) != n || !l.K.allFinite())
+    throw ConfigError("delay loop: inconsistent sizes or a non-finite gain (K " +
+                      std::to_string(l.K.rows()) + "x" + std::to_string(l.K.cols()) + " for " +
+                      std::to_string(S) + " states, " + std::to_string(n) + " joints)");
+}
+
 }  // namespace
 
-Eigen::MatrixXd delayed_closed_loop(const AugmentedModel& model, const Eigen::MatrixXd& K,
-                                    int d) {
+DelayLoop ideal_sensor_loop(const AugmentedModel& model, const Eigen::MatrixXd& K) {
   check_gain(model, K);
+  DelayLoop l;
+  l.num_joints = model.num_joints;
+  l.period_s = model.period_s;
+  l.A = model.A;
+  l.B = model.B;
+  l.Br = model.Br;
+  l.K = K;
+  l.kpm.resize(model.num_joints);
+  for (int i = 0; i < model.num_joints; ++i) {
+    l.kpm[i] = K(i, per_joint_index(i, 2));
+    l.q_index.push_back(per_joint_index(i, 0));
+  }
+  return l;
+}
+
+DelayLoop velocity_filter_loop(const AugmentedModel& model, const Eigen::MatrixXd& K,
+                               const std::vector<double>& b, const std::vector<double>& a) {
+  check_gain(model, K);
+  if (b.size() != a.size() || b.size() < 2 || a[0] != 1.0)
+    throw ConfigError("velocity_filter_loop: expected b and a of the same length >= 2 with a[0] = 1 (got " +
+                      std::to_string(b.size()) + " and " + std::to_string(a.size()) + ")");
+  for (std::size_t i = 0; i < b.size(); ++i)
+    if (!std::isfinite(b[i]) || !std::isfinite(a[i]))
+      throw ConfigError("velocity_filter_loop: coefficient " + std::to_string(i) + " is not finite");
+  const int n = model.num_joints, N = model.num_states(), order = static_cast<int>(b.size()) - 1;
+  const int S = N + 2 * n * order;
+  DelayLoop l = ideal_sensor_loop(model, K);
+  l.A = Eigen::MatrixXd::Zero(S, S);
+  l.A.topLeftCorner(N, N) = model.A;
+  l.B = Eigen::MatrixXd::Zero(S, n);
+  l.B.topRows(N) = model.B;
+  l.Br = Eigen::MatrixXd::Zero(S, n);
+  l.Br.topRows(N) = model.Br;
+  // C_m: what the agent measures, per-joint order [q, q̂̇, θ, θ̂̇, z], from s = [x; filters].
+  Eigen::MatrixXd Cm = Eigen::MatrixXd::Zero(N, S);
+  for (int i = 0; i < n; ++i) {
+    for (const int c : {0, 2, 4}) Cm(per_joint_index(i, c), per_joint_index(i, c)) = 1.0;
+    for (int ch = 0; ch < 2; ++ch) {           // ch 0: link (q → q̂̇), 1: motor (θ → θ̂̇)
+      const int pos = per_joint_index(i, 2 * ch), vel = per_joint_index(i, 2 * ch + 1);
+      const int f0 = N + (2 * i + ch) * order;  // this filter's states
+      // DF2T: y = b0 p + s1;  s_j(k+1) = b_j p − a_j y + s_{j+1}  (j = 1..N, s_{N+1} = 0)
+      Cm(vel, pos) = b[0];
+      Cm(vel, f0) = 1.0;
+      for (int j = 1; j <= order; ++j) {
+        const int row = f0 + j - 1;
+        l.A.row(row).head(N) = Eigen::RowVectorXd::Zero(N);
+        l.A(row, pos) += b[static_cast<std::size_t>(j)] - a[static_cast<std::size_t>(j)] * b[0];
+        l.A(row, f0) += -a[static_cast<std::size_t>(j)];
+        if (j < order) l.A(row, f0 + j) += 1.0;
+      }
+    }
+  }
+  // The filters read the state at the start of the sample; their input is x(k), so the rows above
+  // use x(k), as the plant's measure() does before the agents compute.
+  l.K = K * Cm;
+  return l;
+}
+
+Eigen::MatrixXd delayed_closed_loop(const DelayLoop& l, int d) {
+  check_loop(l);
   check_delay(d);
-  const int N = model.num_states(), n = model.num_joints;
-  if (d == 0) return model.A - model.B * K;
+  const int N = l.num_states(), n = l.num_joints;
+  if (d == 0) return l.A - l.B * l.K;
   const int S = N + n * d;
   Eigen::MatrixXd Ad = Eigen::MatrixXd::Zero(S, S);
-  Ad.topLeftCorner(N, N) = model.A;
-  Ad.block(0, N + n * (d - 1), N, n) = model.B;  // x(k+1) = A x + B w_d
-  Ad.block(N, 0, n, N) = -K;                     // w_1(k+1) = −K x(k)
-  for (int j = 1; j < d; ++j)                    // w_{j+1}(k+1) = w_j(k)
+  Ad.topLeftCorner(N, N) = l.A;
+  Ad.block(0, N + n * (d - 1), N, n) = l.B;  // s(k+1) = A s + B w_d
+  Ad.block(N, 0, n, N) = -l.K;               // w_1(k+1) = −K s(k)
+  for (int j = 1; j < d; ++j)                // w_{j+1}(k+1) = w_j(k)
     Ad.block(N + n * j, N + n * (j - 1), n, n).setIdentity();
   return Ad;
 }
 
-double delayed_spectral_radius(const AugmentedModel& model, const Eigen::MatrixXd& K, int d) {
-  const Eigen::MatrixXd Ad = delayed_closed_loop(model, K, d);
+double delayed_spectral_radius(const DelayLoop& l, int d) {
+  const Eigen::MatrixXd Ad = delayed_closed_loop(l, d);
   Eigen::EigenSolver<Eigen::MatrixXd> es(Ad, false);
   if (es.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
   return es.eigenvalues().cwiseAbs().maxCoeff();
 }
 
-DelayMargin delay_margin(const AugmentedModel& model, const Eigen::MatrixXd& K,
-                         const DelayMarginOptions& options) {
-  check_gain(model, K);
+DelayMargin delay_margin(const DelayLoop& l, const DelayMarginOptions& options) {
+  check_loop(l);
   if (options.grid_points < 10 || !(options.omega_min > 0.0) || !(options.omega_min < kPi))
     throw ConfigError("delay_margin: grid_points " + std::to_string(options.grid_points) +
                       " (expected >= 10) and omega_min " + std::to_string(options.omega_min) +
                       " (expected in (0, pi)) rad/sample");
   DelayMargin out;
-  const double T = model.period_s;
-  if (delayed_spectral_radius(model, K, 0) >= 1.0) {
+  const double T = l.period_s;
+  if (delayed_spectral_radius(l, 0) >= 1.0) {
     out.margin_samples = -1;
     return out;
   }
-  const Eigen::MatrixXcd Ac = model.A.cast<cd>(), Bc = model.B.cast<cd>(), Kc = K.cast<cd>();
-  const auto mags = [&](double w) { return sorted_magnitudes(loop_eigenvalues(model, Kc, Ac, Bc, w)); };
+  const Eigen::MatrixXcd Ac = l.A.cast<cd>(), Bc = l.B.cast<cd>(), Kc = l.K.cast<cd>();
+  const auto mags = [&](double w) { return sorted_magnitudes(loop_eigenvalues(Kc, Ac, Bc, w)); };
   const int G = options.grid_points;
   const double lo = std::log(options.omega_min), hi = std::log(kPi);
   double best = std::numeric_limits<double>::infinity();
@@ -114,7 +178,7 @@ DelayMargin delay_margin(const AugmentedModel& model, const Eigen::MatrixXd& K,
         }
       }
       const double wc = 0.5 * (a + b);
-      const Eigen::VectorXcd lambda = loop_eigenvalues(model, Kc, Ac, Bc, wc);
+      const Eigen::VectorXcd lambda = loop_eigenvalues(Kc, Ac, Bc, wc);
       int pick = 0;
       for (int k = 1; k < lambda.size(); ++k)
         if (std::abs(std::abs(lambda[k]) - 1.0) < std::abs(std::abs(lambda[pick]) - 1.0)) pick = k;
@@ -146,27 +210,25 @@ DelayMargin delay_margin(const AugmentedModel& model, const Eigen::MatrixXd& K,
   return out;
 }
 
-int delay_margin_brute_force(const AugmentedModel& model, const Eigen::MatrixXd& K,
-                             int max_samples, std::vector<double>* radii) {
-  check_gain(model, K);
+int delay_margin_brute_force(const DelayLoop& l, int max_samples, std::vector<double>* radii) {
+  check_loop(l);
   if (max_samples < 0)
     throw ConfigError("delay_margin_brute_force: max_samples " + std::to_string(max_samples) +
                       " (expected >= 0)");
   if (radii) radii->clear();
   for (int d = 0; d <= max_samples; ++d) {
-    const double rho = delayed_spectral_radius(model, K, d);
+    const double rho = delayed_spectral_radius(l, d);
     if (radii) radii->push_back(rho);
     if (!(rho < 1.0)) return d - 1;
   }
   return max_samples;
 }
 
-DelayedResponse delayed_step_response(const AugmentedModel& model, const Eigen::MatrixXd& K,
-                                      int d, const std::vector<double>& step_rad, int ticks,
-                                      double feedforward) {
-  check_gain(model, K);
+DelayedResponse delayed_step_response(const DelayLoop& l, int d, const std::vector<double>& step_rad,
+                                      int ticks, double feedforward) {
+  check_loop(l);
   check_delay(d);
-  const int n = model.num_joints, N = model.num_states();
+  const int n = l.num_joints, N = l.num_states();
   if (ticks < 1) throw ConfigError("delayed_step_response: ticks " + std::to_string(ticks) + " (expected >= 1)");
   if (static_cast<int>(step_rad.size()) != n)
     throw ConfigError("delayed_step_response: " + std::to_string(step_rad.size()) +
@@ -178,28 +240,47 @@ DelayedResponse delayed_step_response(const AugmentedModel& model, const Eigen::
       throw ConfigError("delayed_step_response: step of joint " + std::to_string(i + 1) + " is not finite");
     r[i] = step_rad[static_cast<std::size_t>(i)];
   }
-  // v(k) = −K x(k) + f·Kpm·r: the feedforward term per joint (constant for a step).
-  Eigen::VectorXd ff(n);
-  for (int i = 0; i < n; ++i) ff[i] = feedforward * K(i, per_joint_index(i, 2)) * r[i];
-  const Eigen::VectorXd Brr = model.Br * r;
+  // v(k) = −K s(k) + f·Kpm·r: the feedforward term per joint (constant for a step).
+  const Eigen::VectorXd ff = feedforward * l.kpm.cwiseProduct(r);
+  const Eigen::VectorXd Brr = l.Br * r;
   DelayedResponse out;
   out.t_s.resize(static_cast<std::size_t>(ticks));
   out.q.resize(ticks, n);
   out.u.resize(ticks, n);
   out.r = r.transpose().replicate(ticks, 1);
   std::vector<Eigen::VectorXd> history(static_cast<std::size_t>(d + 1), Eigen::VectorXd::Zero(n));
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(N);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(N), u(n);
   for (int k = 0; k < ticks; ++k) {
-    out.t_s[static_cast<std::size_t>(k)] = k * model.period_s;
-    for (int i = 0; i < n; ++i) out.q(k, i) = x[per_joint_index(i, 0)];
+    out.t_s[static_cast<std::size_t>(k)] = k * l.period_s;
+    for (int i = 0; i < n; ++i) out.q(k, i) = x[l.q_index[static_cast<std::size_t>(i)]];
     // history[k mod (d+1)] = v(k); u(k) = v(k − d) (zero before the run: the equilibrium).
-    history[static_cast<std::size_t>(k % (d + 1))] = -K * x + ff;
-    const Eigen::VectorXd& u = k >= d ? history[static_cast<std::size_t>((k - d) % (d + 1))]
-                                      : Eigen::VectorXd::Zero(n).eval();
+    history[static_cast<std::size_t>(k % (d + 1))] = -l.K * x + ff;
+    if (k >= d) u = history[static_cast<std::size_t>((k - d) % (d + 1))];
+    else u.setZero();
     out.u.row(k) = u.transpose();
-    x = model.A * x + model.B * u + Brr;
+    x = l.A * x + l.B * u + Brr;
   }
   return out;
+}
+
+Eigen::MatrixXd delayed_closed_loop(const AugmentedModel& model, const Eigen::MatrixXd& K, int d) {
+  return delayed_closed_loop(ideal_sensor_loop(model, K), d);
+}
+double delayed_spectral_radius(const AugmentedModel& model, const Eigen::MatrixXd& K, int d) {
+  return delayed_spectral_radius(ideal_sensor_loop(model, K), d);
+}
+DelayMargin delay_margin(const AugmentedModel& model, const Eigen::MatrixXd& K,
+                         const DelayMarginOptions& options) {
+  return delay_margin(ideal_sensor_loop(model, K), options);
+}
+int delay_margin_brute_force(const AugmentedModel& model, const Eigen::MatrixXd& K,
+                             int max_samples, std::vector<double>* radii) {
+  return delay_margin_brute_force(ideal_sensor_loop(model, K), max_samples, radii);
+}
+DelayedResponse delayed_step_response(const AugmentedModel& model, const Eigen::MatrixXd& K,
+                                      int d, const std::vector<double>& step_rad, int ticks,
+                                      double feedforward) {
+  return delayed_step_response(ideal_sensor_loop(model, K), d, step_rad, ticks, feedforward);
 }
 
 }  // namespace jointnet::designer

@@ -15,6 +15,7 @@
 #include "jointnet/designer/design.hpp"
 #include "jointnet/designer/errors.hpp"
 #include "jointnet/plant/robot_model.hpp"
+#include "jointnet/plant/sensors.hpp"
 
 namespace jd = jointnet::designer;
 
@@ -101,6 +102,50 @@ TEST(DesignerDelay, PredictedMarginMatchesBruteForceForOtherGains) {
   expect_prediction_matches_brute_force(arm().K_lqr, "centralized LQR");
   expect_prediction_matches_brute_force(2.0 * arm().K, "2 x decentralized");
   expect_prediction_matches_brute_force(0.7 * arm().K, "0.7 x decentralized");
+}
+
+// With the plant's velocity estimator (3rd-order 20 Hz Butterworth differentiator) in the loop:
+// the realization reproduces the filter (its step response to a position ramp is the filter's
+// own), the prediction still matches the brute force, and the filter's phase lag near the
+// crossover costs delay margin.
+TEST(DesignerDelay, VelocityEstimatorLoopMatchesBruteForceAndHasLessMargin) {
+  const auto& a = arm();
+  const auto robot = jointnet::plant::RobotModel::load(kArm);
+  const auto& sp = robot.sensors();
+  jointnet::plant::ButterworthDifferentiator bw(sp.velocity_filter_order, sp.velocity_filter_cutoff_hz,
+                                                 a.model.period_s);
+  const jd::DelayLoop loop = jd::velocity_filter_loop(a.model, a.K, bw.b(), bw.a());
+  const int n = a.model.num_joints, N = a.model.num_states();
+  EXPECT_EQ(loop.num_states(), N + 2 * n * sp.velocity_filter_order);
+  // Drive the link position of joint 1 directly (set it in the state each sample) and compare
+  // the model's filter output b0·p + s1 with the plant's own filter, sample by sample.
+  {
+    const jd::DelayLoop& probe = loop;
+    jointnet::plant::ButterworthDifferentiator ref(sp.velocity_filter_order, sp.velocity_filter_cutoff_hz,
+                                                   a.model.period_s);
+    ref.reset(0.0);
+    Eigen::VectorXd s = Eigen::VectorXd::Zero(loop.num_states());
+    const int f0 = N;  // joint 1, link channel
+    double worst = 0;
+    for (int k = 0; k < 200; ++k) {
+      const double p = std::sin(0.05 * k);
+      s[jd::per_joint_index(0, 0)] = p;
+      const double y_model = bw.b()[0] * p + s[f0];
+      const double y_ref = ref.step(p);
+      worst = std::max(worst, std::abs(y_model - y_ref));
+      s = Eigen::VectorXd(probe.A * s);
+    }
+    EXPECT_LT(worst, 1e-9);
+  }
+  const jd::DelayMargin p = jd::delay_margin(loop);
+  std::vector<double> radii;
+  const int brute = jd::delay_margin_brute_force(loop, p.margin_samples + 3, &radii);
+  std::cout << "with the velocity estimator: predicted margin " << p.margin_samples << " samples (critical "
+            << p.critical_delay_samples << " at " << p.crossover_hz << " Hz); brute force " << brute
+            << "; ideal sensors: " << jd::delay_margin(a.model, a.K).margin_samples << "\n";
+  EXPECT_EQ(p.margin_samples, brute);
+  EXPECT_GE(p.margin_samples, 0);
+  EXPECT_LT(p.margin_samples, jd::delay_margin(a.model, a.K).margin_samples);
 }
 
 TEST(DesignerDelay, UnstableWithoutDelayHasNoMargin) {

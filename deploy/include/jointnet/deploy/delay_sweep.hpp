@@ -63,6 +63,10 @@ struct DelaySweepOptions {
   double jitter_s = 0.0;               ///< passed to the shim (uniform)
   double loss = 0.0;                   ///< passed to the shim (fraction)
   std::uint64_t seed = 1;              ///< the shim's seed
+  /// Every sensor model off (true state measured): the loop the prediction models. With the
+  /// sensor models on, the 3rd-order 20 Hz Butterworth velocity estimator adds phase lag near the
+  /// delay-margin crossover that the linear model does not contain.
+  bool ideal_sensors = false;
   int rt_priority = 0;
   int domain = -1;
   std::string gains;                   ///< a gains file; empty: design (LMI-LQR) once for all runs

@@ -19,6 +19,34 @@
 
 namespace jointnet::designer {
 
+/// A closed loop as the delay analysis sees it: s(k+1) = A s + B u + B_r r with the controller
+/// v(k) = −K s(k) + f·kpm ⊙ r(k) applied as u(k) = v(k − d). With ideal sensors s = x (the
+/// augmented state) and K the designed gain; with the velocity estimator, s = [x; filter states]
+/// and K = K_design · C_m, where C_m maps s to what the agents measure (positions, the filtered
+/// velocities, z).
+struct DelayLoop {
+  int num_joints = 0;        ///< n
+  double period_s = 0.0;     ///< T (s)
+  Eigen::MatrixXd A;         ///< S×S
+  Eigen::MatrixXd B;         ///< S×n (V)
+  Eigen::MatrixXd Br;        ///< S×n (rad)
+  Eigen::MatrixXd K;         ///< n×S
+  Eigen::VectorXd kpm;       ///< n: Kpm_i of the design (for the feedforward f·Kpm·r)
+  std::vector<int> q_index;  ///< index of q_i in s (n)
+  int num_states() const { return static_cast<int>(A.rows()); }
+};
+
+/// The loop with ideal sensors: s = x, K as designed (n×5n). Throws ConfigError on a bad K.
+DelayLoop ideal_sensor_loop(const AugmentedModel& model, const Eigen::MatrixXd& K);
+
+/// The loop with each joint's link and motor velocities estimated from the positions by the
+/// discrete filter H(z) = (b_0 + b_1 z⁻¹ + … + b_N z⁻ᴺ)/(1 + a_1 z⁻¹ + … + a_N z⁻ᴺ) (the plant's
+/// ButterworthDifferentiator, jointnet/plant/sensors.hpp: b(), a()), realized in direct form II
+/// transposed as in the plant: 5n + 2nN states. Encoder quantization and noise are not modelled.
+/// Throws ConfigError on a bad K, a.size() != b.size(), a[0] != 1 or non-finite coefficients.
+DelayLoop velocity_filter_loop(const AugmentedModel& model, const Eigen::MatrixXd& K,
+                               const std::vector<double>& b, const std::vector<double>& a);
+
 /// The closed-loop matrix of s(k+1) = A_d s(k) for a loop delay of `delay_samples` (d >= 0):
 /// (5n + n·d)×(5n + n·d); d = 0 gives A − BK. K: n×5n (u = −K x, per-joint order).
 /// Throws ConfigError on a wrong-sized or non-finite K, or d < 0.
@@ -83,5 +111,15 @@ struct DelayedResponse {
 DelayedResponse delayed_step_response(const AugmentedModel& model, const Eigen::MatrixXd& K,
                                       int delay_samples, const std::vector<double>& step_rad,
                                       int ticks, double feedforward = 0.0);
+
+/// The same on a DelayLoop (ideal sensors or with the velocity estimator).
+Eigen::MatrixXd delayed_closed_loop(const DelayLoop& loop, int delay_samples);
+double delayed_spectral_radius(const DelayLoop& loop, int delay_samples);
+DelayMargin delay_margin(const DelayLoop& loop, const DelayMarginOptions& options = {});
+int delay_margin_brute_force(const DelayLoop& loop, int max_samples,
+                             std::vector<double>* radii = nullptr);
+DelayedResponse delayed_step_response(const DelayLoop& loop, int delay_samples,
+                                      const std::vector<double>& step_rad, int ticks,
+                                      double feedforward = 0.0);
 
 }  // namespace jointnet::designer
