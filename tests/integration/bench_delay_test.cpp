@@ -12,6 +12,8 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
+#include <iostream>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -134,6 +136,29 @@ TEST(BenchDelay, BadImpairmentInputIsRejectedWithTheOptionAndValue) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("must be >= 0"));
   EXPECT_FALSE(fs::exists("/tmp/unused_delay_out/delay_sweep.json"));
+}
+
+// The netem path: runs where the kernel has netem (then the RTT must have grown as asked) and is
+// skipped with the reason where it does not (this machine: "unknown qdisc"); either way nothing
+// it created is left behind.
+TEST(NetemCheck, RunsOrSkipsWithTheReasonAndCleansUp) {
+  const auto count_ns = [] {
+    const auto r = run("ip netns list 2>/dev/null | grep -c '^jn-[ab]-'");
+    return std::atoi(r.output.c_str());
+  };
+  const int before = count_ns();
+  const auto r = run(std::string(JOINTNET_SOURCE_DIR) + "/deploy/netns/netem_check.sh --delay 5ms");
+  if (r.exit_code == 77) {
+    EXPECT_THAT(r.output, HasSubstr("SKIPPED: "));
+    EXPECT_GT(r.output.size(), std::string("SKIPPED: ").size() + 10) << "a reason is given";
+    std::cout << "netem check skipped: " << r.output;
+  } else {
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_THAT(r.output, HasSubstr("OK: the RTT grew"));
+  }
+  EXPECT_EQ(count_ns(), before);
+  EXPECT_EQ(run("ip link 2>/dev/null | grep -c jnv").output, "0\n");
+  EXPECT_EQ(run(std::string(JOINTNET_SOURCE_DIR) + "/deploy/netns/netem_check.sh --delay 5").exit_code, 2);
 }
 
 }  // namespace
