@@ -250,6 +250,16 @@ class DesignerNode {
       last_[i] = s;
       have_[i] = true;
       highest_version_ = std::max({highest_version_, s.active_version, s.staged_version});
+      if (s.active_version > active_version_ && !swap_ && !warned_newer_) {
+        warned_newer_ = true;
+        say(false, "warning: joint " + std::to_string(i + 1) + " runs gains v" +
+                       std::to_string(s.active_version) + ", newer than this node's v" +
+                       std::to_string(active_version_) +
+                       " (a designer restarted over a swapped system?): an agent that (re)starts "
+                       "now gets v" + std::to_string(active_version_) +
+                       " from this node; restart it with --gains <the running set> --version " +
+                       std::to_string(s.active_version + 1));
+      }
       if (s.commands_published > 0) ticks_.observe(s.last_tick, s.publish_ns);
       if (s.health == dds::AgentHealth::kFault && !s.message.empty() && s.message != last_fault_[i])
         say(false, "joint " + std::to_string(i + 1) + " reports a fault: " + s.message);
@@ -281,6 +291,17 @@ class DesignerNode {
         continue;  // a duplicate of a request already answered
       handled_.push_back(req.request_id);
       if (handled_.size() > 64) handled_.erase(handled_.begin());
+      if (swap_ && swap_->phase == Phase::kConfirming && swap_->replied) {
+        // An explicit-tick swap already answered (e.g. committed before the loop started) is
+        // superseded: its version is the running set from now on (the agents hold it pending;
+        // a newer commit replaces it there too).
+        say(o_.quiet, "swap v" + std::to_string(swap_->version) + " (activation tick " +
+                          std::to_string(swap_->activation_tick) +
+                          ") not confirmed yet; a new request supersedes it");
+        active_version_ = swap_->version;
+        active_k_ = swap_->request.k;
+        swap_.reset();
+      }
       if (swap_) {
         reply(req, 0, dds::SwapOutcome::kBusy, 0, 0,
               "swap v" + std::to_string(swap_->version) + " is in flight; try again");
@@ -471,6 +492,7 @@ class DesignerNode {
   std::map<std::size_t, std::string> last_fault_;
   std::vector<std::uint32_t> handled_;
   std::optional<Swap> swap_;
+  bool warned_newer_ = false;
   dds::Participant participant_;
   dds::JointWriters<dds::GainsTopic> gains_;
   dds::JointReaders<dds::StatusTopic> status_;
