@@ -55,8 +55,7 @@ def main() -> int:
         eff = m.get("effective_delay_s")
         if eff is None:
             continue
-        pr = p.get("predicted", {})
-        y = pr.get("spectral_radius", 1.0)
+        y = np.interp(eff * 1e3, d, rho)  # on the predicted curve, at the effective delay
         ax1.plot(eff * 1e3, y, "o", color="C0" if m["stable"] else "C3",
                  mfc="C0" if m["stable"] else "none", ms=8)
     ax1.plot([], [], "o", color="C0", label="measured: stable (at its effective delay)")
