@@ -138,6 +138,24 @@ TEST(BenchDelay, BadImpairmentInputIsRejectedWithTheOptionAndValue) {
   EXPECT_FALSE(fs::exists("/tmp/unused_delay_out/delay_sweep.json"));
 }
 
+// `jointnet design --delay-margin`: the margins in the JSON, each equal to its brute-force check,
+// and the velocity estimator costs margin.
+TEST(DesignDelayMargin, ReportsBothMarginsWithTheirBruteForceCheck) {
+  const fs::path json = fs::temp_directory_path() / ("jointnet_design_margin_" + std::to_string(::getpid()) + ".json");
+  const auto r = run(kBin + "/deploy/jointnet design --delay-margin --json " + json.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("delay margin"));
+  std::ifstream in(json);
+  const auto j = nlohmann::json::parse(in);
+  const auto& ideal = j["delay_margin"]["ideal_sensors"];
+  const auto& filt = j["delay_margin"]["velocity_estimator"];
+  EXPECT_EQ(ideal["margin_samples"], ideal["brute_force_margin_samples"]);
+  EXPECT_EQ(filt["margin_samples"], filt["brute_force_margin_samples"]);
+  EXPECT_LT(filt["margin_samples"].get<int>(), ideal["margin_samples"].get<int>());
+  EXPECT_GT(filt["margin_samples"].get<int>(), 0);
+  fs::remove(json);
+}
+
 // The netem path: runs where the kernel has netem (then the RTT must have grown as asked) and is
 // skipped with the reason where it does not (this machine: "unknown qdisc"); either way nothing
 // it created is left behind.
