@@ -172,7 +172,7 @@ nlohmann::json run_pingpong(const LatencyBenchOptions& o, const QosChoice& q, in
 class StatusMonitor {
  public:
   StatusMonitor(int domain, const std::string& profile, int n)
-      : participant_({"jointnet-bench-latency", domain, "", profile}),
+      : participant_(options(domain, profile)),
         status_(participant_, n, &wake_),
         counts_(static_cast<std::size_t>(n)) {}
   void drain() {
@@ -192,6 +192,13 @@ class StatusMonitor {
   const std::vector<deploy::AgentCounts>& counts() const { return counts_; }
 
  private:
+  static dds::ParticipantOptions options(int domain, const std::string& profile) {
+    dds::ParticipantOptions o;
+    o.name = "jointnet-bench-latency";
+    o.domain = domain;
+    o.profile = profile;
+    return o;  // qos_variant: $JOINTNET_QOS_VARIANT, as every participant of the run
+  }
   dds::Notifier wake_;
   dds::Participant participant_;
   dds::JointReaders<dds::StatusTopic> status_;

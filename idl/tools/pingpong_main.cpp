@@ -60,9 +60,18 @@ double percentile(const std::vector<double>& sorted, double p) {
   return sorted[lo] + (idx - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
 }
 
+ParticipantOptions participant_options(const Options& o, const char* name) {
+  ParticipantOptions p;
+  p.name = name;
+  p.domain = resolve_domain(o.domain);
+  p.qos_file = o.qos_file;
+  p.profile = o.profile;
+  p.qos_variant = o.qos_variant;
+  return p;
+}
+
 int run_pong(const Options& o, Notifier& wake, const ShutdownSignal& shutdown) {
-  Participant participant(
-      {"jointnet-pong", resolve_domain(o.domain), o.qos_file, o.profile, o.qos_variant});
+  Participant participant(participant_options(o, "jointnet-pong"));
   Reader<PingTopic> in(participant, &wake);
   Writer<PongTopic> out(participant);
   Received<StateSample> s;
@@ -84,8 +93,7 @@ int run_pong(const Options& o, Notifier& wake, const ShutdownSignal& shutdown) {
 }
 
 int run_ping(const Options& o, Notifier& wake, const ShutdownSignal& shutdown) {
-  Participant participant(
-      {"jointnet-ping", resolve_domain(o.domain), o.qos_file, o.profile, o.qos_variant});
+  Participant participant(participant_options(o, "jointnet-ping"));
   Writer<PingTopic> out(participant);
   Reader<PongTopic> in(participant, &wake);
   const auto match_timeout = std::chrono::milliseconds(o.timeout_ms);
