@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -136,6 +137,41 @@ TEST(BenchDelay, BadImpairmentInputIsRejectedWithTheOptionAndValue) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("must be >= 0"));
   EXPECT_FALSE(fs::exists("/tmp/unused_delay_out/delay_sweep.json"));
+}
+
+// `jointnet run --impair-agents ... --impair-plant ...`: a 3 ms delay on every agent's state
+// reader shows up in the loop latency, and 5 % loss on the plant's command readers in the plant's
+// shim counters (the rate within 5 σ of the sample), in one short realtime run.
+TEST(RunImpair, AgentDelayAndPlantLossShowInTheRun) {
+  const int domain = 228;
+  const fs::path out = fs::temp_directory_path() / ("jointnet_run_impair_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const auto r = run(kBin + "/deploy/jointnet run --mode realtime --experiment step --duration 3 --no-plots "
+                            "--quiet --domain " + std::to_string(domain) + " --out " + out.string() +
+                     " --impair-agents delay=3ms,topic=state,seed=5 --impair-plant loss=5%,topic=command,seed=6");
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.output;  // 1: a check failed (short run)
+  EXPECT_EQ(count_nodes(domain), 0);
+  std::ifstream in(out / "summary.json");
+  ASSERT_TRUE(in.good()) << r.output;
+  const auto s = nlohmann::json::parse(in);
+  const double p50 = s["latency_us"]["p50"].get<double>();
+  EXPECT_GE(p50, 3000.0);
+  EXPECT_LT(p50, 3000.0 + 3000.0);
+  std::ifstream agent_log(out / "logs" / "1_step.agent1.log");
+  std::string log((std::istreambuf_iterator<char>(agent_log)), std::istreambuf_iterator<char>());
+  EXPECT_THAT(log, HasSubstr("impairment delay=3ms"));
+  EXPECT_THAT(log, HasSubstr("seed 5) on: state"));
+  std::ifstream pj(out / "phases" / "1_step.plant.json");
+  ASSERT_TRUE(pj.good());
+  const auto plant = nlohmann::json::parse(pj);
+  const auto& imp = plant["impairment"];
+  const double received = imp["commands_received"].get<double>();
+  ASSERT_GT(received, 5000.0);
+  const double rate = imp["commands_dropped"].get<double>() / received;
+  EXPECT_NEAR(rate, 0.05, 5.0 * std::sqrt(0.05 * 0.95 / received));
+  EXPECT_EQ(imp["commands_released"].get<double>() + imp["commands_dropped"].get<double>(), received);
+  fs::remove_all(out);
+  jointnet::dds::clean_shm();
 }
 
 // `jointnet design --delay-margin`: the margins in the JSON, each equal to its brute-force check,
