@@ -4,6 +4,8 @@ set(_sw ${CMAKE_CURRENT_LIST_DIR})
 
 jointnet_unit_test(NAME designer_swap_test SOURCES ${_sw}/unit/designer_swap_test.cpp
                    LIBS jointnet::designer)
+jointnet_unit_test(NAME runtime_tick_estimate_test SOURCES ${_sw}/unit/runtime_tick_estimate_test.cpp
+                   LIBS jointnet::runtime)
 
 # Real processes over real DDS (domains 200-209): lockstep `jointnet run --swap-at` twice
 # (bumpless and not) and one realtime session (refusals, abort, retry, restart).
