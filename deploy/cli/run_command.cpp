@@ -10,7 +10,6 @@
 
 #include "commands.hpp"
 #include "jointnet/dds/impairment.hpp"
-#include "jointnet/dds/impairment.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
 #include "jointnet/deploy/launcher.hpp"
 #include "jointnet/designer/errors.hpp"
@@ -116,22 +115,6 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--setup-timeout", a->setup_timeout_s, "seconds allowed for discovery and set-up per phase")->capture_default_str();
   cmd->add_flag("--no-plots", a->no_plots, "skip the PNG plots");
   cmd->add_flag("--quiet", a->quiet, "print only the summary");
-  // Delay/jitter/loss injection (issue 6): validated here, passed to the nodes as --impair.
-  cmd->add_option_function<std::string>(
-      "--impair-agents",
-      [a](const std::string& s) {
-        dds::parse_impairment(s, "--impair-agents");
-        a->agent_args.insert(a->agent_args.end(), {"--impair", s});
-      },
-      "inject delay/jitter/loss into every agent's readers, e.g. delay=2ms,jitter=0.5ms,loss=1%,topic=state "
-      "(deploy/README.md, \"Delay, jitter and loss injection\")");
-  cmd->add_option_function<std::string>(
-      "--impair-plant",
-      [a](const std::string& s) {
-        dds::parse_impairment(s, "--impair-plant");
-        a->plant_args.insert(a->plant_args.end(), {"--impair", s});
-      },
-      "inject delay/jitter/loss into the plant's readers, e.g. delay=5ms,topic=command");
   // Delay/jitter/loss injection (issue 6): validated here, passed to the nodes as --impair.
   cmd->add_option_function<std::string>(
       "--impair-agents",
