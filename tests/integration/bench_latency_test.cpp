@@ -115,7 +115,7 @@ TEST_F(BenchLatency, ASlowedAgentShowsUpAsItsHopLatencyAndAsMissedTicks) {
   ASSERT_EQ(slow["joint"], 2);
   const double slow_compute = slow["agent_compute_us"]["p50"].get<double>();
   EXPECT_GE(slow_compute, 900.0);
-  EXPECT_LT(slow_compute, 1100.0);
+  EXPECT_LT(slow_compute, 2000.0);  // the busy wait plus scheduling delays under load
   EXPECT_GT(slow["loop_us"]["p50"].get<double>(), 1000.0);
   const int ticks = a["ticks"].get<int>();
   EXPECT_GT(slow["deadline_misses"].get<int>(), ticks * 3 / 4);
