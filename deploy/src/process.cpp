@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,11 +31,16 @@ ChildProcess::ChildProcess(std::string name, const std::vector<std::string>& arg
   args.push_back(nullptr);
   const std::string log = log_path.string();
   const std::string out = stdout_path.empty() ? log : stdout_path.string();
+  const pid_t parent = ::getpid();
   pid_ = ::fork();
   if (pid_ < 0) throw std::runtime_error("cannot start " + name_ + ": fork failed: " + std::strerror(errno));
   if (pid_ == 0) {
     // Child: only async-signal-safe calls until exec.
     ::setpgid(0, 0);
+    // If the launcher dies (crash, SIGKILL) its children must not live on and talk to the next
+    // run on the same DDS domain: SIGTERM when the parent goes (kept across execv).
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) ::_exit(125);  // the parent died before prctl took effect
     sigset_t none;
     sigemptyset(&none);
     ::sigprocmask(SIG_SETMASK, &none, nullptr);

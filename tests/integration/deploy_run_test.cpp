@@ -15,6 +15,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "jointnet/dds/shm_cleanup.hpp"
 #include "jointnet/deploy/process.hpp"
 
 namespace {
@@ -141,6 +142,34 @@ TEST(JointnetRun, CtrlCStopsEveryProcess) {
   EXPECT_EQ(*rc, 130) << launcher.log_tail();
   EXPECT_THAT(launcher.log_tail(), HasSubstr("interrupted"));
   EXPECT_EQ(count_nodes(193), 0);
+  fs::remove_all(out);
+}
+
+// A launcher that dies without cleaning up (SIGKILL, a crash) must not leave its nodes running
+// on the domain, where they would talk to the next run: they get SIGTERM with the launcher.
+TEST(JointnetRun, KilledLauncherLeavesNoNodeBehind) {
+  const auto out = fresh_dir("sigkill");
+  jointnet::deploy::ChildProcess launcher(
+      "jointnet run", {kJointnet, "run", "--mode", "lockstep", "--experiment", "step", "--duration", "30",
+                       "--domain", "195", "--no-plots", "--out", out.string()},
+      fs::temp_directory_path() / ("jointnet_run_sigkill_" + std::to_string(::getpid()) + ".log"));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!fs::exists(out / "logs" / "1_step.plant.log") && std::chrono::steady_clock::now() < deadline &&
+         !launcher.poll()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_FALSE(launcher.poll()) << launcher.log_tail();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(count_nodes(195), 6);  // 4 agents, the designer and the plant run
+  ::kill(launcher.pid(), SIGKILL);  // the launcher only: each node is in its own process group
+  ASSERT_TRUE(launcher.wait_for(std::chrono::seconds(10)).has_value());
+  int left = count_nodes(195);
+  for (int i = 0; i < 100 && left > 0; ++i) {  // SIGTERM, then each node's own clean shutdown
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    left = count_nodes(195);
+  }
+  EXPECT_EQ(left, 0) << "nodes still running 10 s after the launcher was killed";
+  jointnet::dds::clean_shm();
   fs::remove_all(out);
 }
 

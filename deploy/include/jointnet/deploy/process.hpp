@@ -16,6 +16,8 @@ class ChildProcess {
   /// Starts argv[0] (a path) with argv, in a new process group, with all signals unblocked,
   /// stdout to `stdout_path` (or the log) and stderr to `log_path`. Throws std::runtime_error
   /// naming the program if it cannot be started (fork failure, file not executable).
+  /// The child gets SIGTERM when the thread that started it ends (PR_SET_PDEATHSIG), so a
+  /// crashed or killed launcher leaves no node behind: start children from a long-lived thread.
   ChildProcess(std::string name, const std::vector<std::string>& argv,
                const std::filesystem::path& log_path,
                const std::filesystem::path& stdout_path = {});
