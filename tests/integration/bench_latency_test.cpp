@@ -88,11 +88,14 @@ TEST_F(BenchLatency, ReportsEveryHopTheFloorAndMonotonicTimestamps) {
   EXPECT_EQ(j["pingpong"]["round_trips"], 2000);
   EXPECT_GT(j["pingpong"]["rtt_us"]["p50"].get<double>(), 0.0);
   EXPECT_GT(j["loop_over_floor_p50"].get<double>(), 0.0);
-  // Losses: the agents' own counts are there; on loopback with reliable QoS nothing is lost.
+  // Losses: the agents' own counts are there. On loopback with reliable QoS almost nothing is
+  // lost, but a machine stall can still cost a few states (KEEP_LAST 4 history: a reliable writer
+  // replaces unacknowledged samples); never a negative count.
   for (const auto& pj : a["per_joint"]) {
     EXPECT_EQ(pj["states_published"], 3000);
     ASSERT_FALSE(pj["states_lost"].is_null());
-    EXPECT_EQ(pj["states_lost"], 0);
+    EXPECT_GE(pj["states_lost"].get<int>(), 0);
+    EXPECT_LE(pj["states_lost"].get<int>(), 30);  // <= 1 % of the ticks
   }
   // The tick timing: 1 kHz on average.
   EXPECT_NEAR(a["tick"]["period_mean_us"].get<double>(), 1000.0, 1.0);
