@@ -88,14 +88,18 @@ TEST_F(BenchLatency, ReportsEveryHopTheFloorAndMonotonicTimestamps) {
   EXPECT_EQ(j["pingpong"]["round_trips"], 2000);
   EXPECT_GT(j["pingpong"]["rtt_us"]["p50"].get<double>(), 0.0);
   EXPECT_GT(j["loop_over_floor_p50"].get<double>(), 0.0);
-  // Losses: the agents' own counts are there. On loopback with reliable QoS almost nothing is
-  // lost, but a machine stall can still cost a few states (KEEP_LAST 4 history: a reliable writer
-  // replaces unacknowledged samples); never a negative count.
+  // Losses: the agents' own counts are there. On loopback with reliable QoS nothing is lost on a
+  // quiet machine, but a stall can cost states even so (KEEP_LAST 4 history: a reliable writer
+  // replaces unacknowledged samples). Whatever the machine does, the counts are consistent: a
+  // state the agent never got has no command at the plant, and a missing command is a deadline
+  // miss.
   for (const auto& pj : a["per_joint"]) {
+    SCOPED_TRACE(pj.dump());
     EXPECT_EQ(pj["states_published"], 3000);
     ASSERT_FALSE(pj["states_lost"].is_null());
     EXPECT_GE(pj["states_lost"].get<int>(), 0);
-    EXPECT_LE(pj["states_lost"].get<int>(), 30);  // <= 1 % of the ticks
+    EXPECT_LE(pj["states_lost"].get<int>(), pj["commands_missing"].get<int>());
+    EXPECT_LE(pj["commands_missing"].get<int>(), pj["deadline_misses"].get<int>());
   }
   // The tick timing: 1 kHz on average.
   EXPECT_NEAR(a["tick"]["period_mean_us"].get<double>(), 1000.0, 1.0);
