@@ -32,7 +32,7 @@
   plain types).
 
   Loop variants (the per-tick state and command topics only; `jointnet bench latency` and
-  $JOINTNET_QOS_VARIANT / --qos-variant select them; see Participant::endpoint_profile). With a
+  $JOINTNET_QOS_VARIANT or the qos-variant option select them; see Participant::endpoint_profile). With a
   variant V set, the state and command readers/writers use loop_writer.V / loop_reader.V instead of
   state_* / command_* (the other topics keep their profiles). Without a variant (or V = reliable)
   nothing changes. Every participant of a run must use the same variant: a RELIABLE reader does
@@ -44,7 +44,7 @@
                              variant the loop types are registered without their key (one joint per
                              topic: the key carries nothing there; see Participant::loop_unkeyed_).
     datasharing_best_effort  BEST_EFFORT with data sharing ON.
-  The transports of `jointnet bench latency --transport`: shm = participant shm_only, udp =
+  The transports of `jointnet bench latency`, option transport: shm = participant shm_only, udp =
   udp_only, datasharing = shm_only (discovery) + a datasharing* variant (data).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">

@@ -385,7 +385,9 @@ TEST_F(Swap, RealtimeRefusalsAbortRetryAndRestartKeepEveryJointOnOneVersion) {
       if (g == 0) continue;  // no command recorded for this tick (missed or agent restarting)
       ASSERT_NE(g, 2) << "tick " << k;
       ASSERT_EQ(g, k < tick ? 1 : 3) << "tick " << k << " joint " << i + 1;
-      if (v != 0) ASSERT_EQ(g, v) << "two versions at tick " << k;
+      if (v != 0) {
+        ASSERT_EQ(g, v) << "two versions at tick " << k;
+      }
       v = g;
     }
     rows_v1 += v == 1;

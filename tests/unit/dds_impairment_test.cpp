@@ -217,7 +217,9 @@ TEST(DelayLine, HoldsForTheDrawnDelayInOrderAndDrops) {
   }
   std::vector<double> held_ms;
   for (std::size_t i = 0; i < out.size(); ++i) {
-    if (i > 0) EXPECT_GT(out[i].first, out[i - 1].first) << "order=keep: released out of order";
+    if (i > 0) {
+      EXPECT_GT(out[i].first, out[i - 1].first) << "order=keep: released out of order";
+    }
     held_ms.push_back(static_cast<double>(out[i].second - sent[static_cast<std::size_t>(out[i].first)]) * 1e-6);
   }
   const Moments h = moments(held_ms);

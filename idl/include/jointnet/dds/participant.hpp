@@ -59,6 +59,15 @@ inline constexpr const char* kDefaultParticipantProfile = "jointnet_default";
 
 /// What a Participant is made of.
 struct ParticipantOptions {
+  ParticipantOptions() = default;
+  /// The common case, `{name, domain, qos_file, profile}`: no QoS variant, no impairment.
+  ParticipantOptions(std::string name_, int domain_, std::string qos_file_ = {},
+                     std::string profile_ = kDefaultParticipantProfile)
+      : name(std::move(name_)),
+        domain(domain_),
+        qos_file(std::move(qos_file_)),
+        profile(std::move(profile_)) {}
+
   std::string name = "jointnet";  ///< participant name as seen in discovery (e.g. "jointnet-agent-1")
   int domain = 0;                 ///< DDS domain id (see resolve_domain)
   std::string qos_file;           ///< profile file; empty: find_qos_file()
@@ -121,6 +130,8 @@ class Participant {
   int domain() const noexcept { return domain_; }
   const std::filesystem::path& qos_file() const noexcept { return qos_file_; }
   const std::string& profile() const noexcept { return profile_; }
+  /// The impairment every Reader of this participant applies to the topics it selects.
+  const ImpairmentSpec& impairment() const noexcept { return impairment_; }
   /// The loop QoS variant in use ("" = the default state_*/command_* profiles).
   const std::string& qos_variant() const noexcept { return variant_; }
 
@@ -137,8 +148,6 @@ class Participant {
     }
     return requested;
   }
-  /// The impairment every Reader of this participant applies to the topics it selects.
-  const ImpairmentSpec& impairment() const noexcept { return impairment_; }
 
   /// The topic `name` of type `Traits` (created, and the type registered, on first use; default:
   /// the shared topic Traits::kName). Used by Writer/Reader.
