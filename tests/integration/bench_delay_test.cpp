@@ -20,41 +20,20 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "cli_test_support.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
 
 namespace {
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
+namespace cli_test = jointnet::cli_test;
 
 const std::string kBin = std::string(JOINTNET_BINARY_DIR);
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
+using cli_test::count_nodes;
 
-Result run(const std::string& cmdline) {
-  const std::string cmd = cmdline + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = p ? pclose(p) : -1;
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
-
-int count_nodes(int domain) {
-  const std::string cmd = "pgrep -c -f 'jointnet-(agent|plant|designer) .*--domain " +
-                          std::to_string(domain) + "( |$)'";
-  FILE* p = popen(cmd.c_str(), "r");
-  int n = 0;
-  if (p) {
-    if (fscanf(p, "%d", &n) != 1) n = 0;
-    pclose(p);
-  }
-  return n;
-}
+cli_test::CommandResult run(const std::string& cmdline) { return cli_test::run_command(cmdline); }
 
 TEST(BenchDelay, LargeDelayDegradesTheResponseAsPredicted) {
   const int domain = 224;

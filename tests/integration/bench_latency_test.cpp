@@ -15,40 +15,25 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_test_support.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
 
 namespace {
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
+namespace cli_test = jointnet::cli_test;
 
 const std::string kJointnet = std::string(JOINTNET_BINARY_DIR) + "/deploy/jointnet";
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
+using cli_test::read_json;
 
-Result run(const std::string& args) {
-  const std::string cmd = kJointnet + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (p != nullptr && fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int st = p != nullptr ? pclose(p) : -1;
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+cli_test::CommandResult run(const std::string& args) {
+  return cli_test::run_command(kJointnet + " " + args);
 }
 
 fs::path fresh_dir(const std::string& name) {
-  const auto d = fs::temp_directory_path() /
-                 ("jointnet_bench_latency_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(d);
-  return d;
-}
-
-nlohmann::json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
+  return cli_test::fresh_dir("jointnet_bench_latency", name);
 }
 
 class BenchLatency : public ::testing::Test {

@@ -15,6 +15,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "cli_test_support.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
 #include "jointnet/deploy/process.hpp"
 
@@ -22,45 +23,17 @@ namespace {
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
+namespace cli_test = jointnet::cli_test;
 
 const std::string kJointnet = std::string(JOINTNET_BINARY_DIR) + "/deploy/jointnet";
 
-fs::path fresh_dir(const std::string& name) {
-  const auto d = fs::temp_directory_path() / ("jointnet_run_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(d);
-  return d;
-}
+using cli_test::count_nodes;
+using cli_test::read_json;
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
+fs::path fresh_dir(const std::string& name) { return cli_test::fresh_dir("jointnet_run", name); }
 
-Result run(const std::string& args) {
-  const std::string cmd = kJointnet + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = p ? pclose(p) : -1;
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
-
-nlohmann::json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
-
-// No jointnet node of the test's own domain may outlive the launcher.
-int count_nodes(int domain) {
-  const std::string cmd = "pgrep -c -f 'jointnet-(agent|plant|designer) .*--domain " + std::to_string(domain) + "( |$)'";
-  FILE* p = popen(cmd.c_str(), "r");
-  int n = 0;
-  if (p) {
-    if (fscanf(p, "%d", &n) != 1) n = 0;
-    pclose(p);
-  }
-  return n;
+cli_test::CommandResult run(const std::string& args) {
+  return cli_test::run_command(kJointnet + " " + args);
 }
 
 TEST(JointnetRun, PaperExperimentInLockstepPassesEveryCheck) {
