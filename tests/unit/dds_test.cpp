@@ -1,10 +1,13 @@
 // Unit tests of the DDS helpers (jointnet::dds) and of deploy/qos/jointnet_qos.xml as Fast DDS 2.9
 // parses it. Each test that creates participants uses its own domain id.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <regex>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -136,6 +139,36 @@ TEST_F(DdsTest, CreatedParticipantUsesTheLocalhostOnlyProfile) {
   expect_loopback_udp(qos, "created participant");
   EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
   EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
+}
+
+// Every participant profile the QoS file defines (read from the file itself, so a profile added
+// later is covered too), created through Participant as every node creates it: no builtin
+// transports, no multicast, UDP only on 127.0.0.1.
+TEST_F(DdsTest, EveryParticipantProfileInTheFileCreatesALocalhostOnlyParticipant) {
+  std::ifstream in(kTreeQos);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string xml = text.str();
+  const std::regex re(R"re(<participant\s+profile_name="([^"]+)")re");
+  std::vector<std::string> names;
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), re); it != std::sregex_iterator(); ++it)
+    names.push_back((*it)[1]);
+  ASSERT_GE(names.size(), 4u) << "jointnet_default, jointnet_coordinator, udp_only, shm_only";
+  EXPECT_NE(std::find(names.begin(), names.end(), "jointnet_coordinator"), names.end());
+  for (const auto& name : names) {
+    SCOPED_TRACE(name);
+    Participant p({"jointnet-test-profile", 196, "", name});
+    const fdds::DomainParticipantQos& qos = p.native().get_qos();
+    EXPECT_FALSE(qos.transport().use_builtin_transports);
+    EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
+    EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
+    int udp = 0;
+    for (const auto& t : qos.transport().user_transports) {
+      if (dynamic_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(t.get())) ++udp;
+    }
+    if (udp > 0) expect_loopback_udp(qos, name);  // shm_only has no socket at all
+    else EXPECT_EQ(count_shm(qos), 1);
+  }
 }
 
 TEST_F(DdsTest, ReaderWriterProfilesHaveTheDocumentedQos) {
