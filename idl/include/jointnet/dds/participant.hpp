@@ -406,79 +406,90 @@ class Reader {
   std::unique_ptr<DelayLine<Value>> impair_;
 };
 
-/// One Writer per joint 1..n, each on its joint's own topic; write() routes a sample by its
-/// joint_id. For the plant (states), the designer (gains) and the launcher (references).
-template <class Traits>
-class JointWriters {
+/// What JointWriters and JointReaders share: one endpoint per joint 1..n (index joint − 1).
+template <class Endpoint>
+class JointEndpoints {
  public:
-  using Value = typename Traits::Value;
-  /// Throws std::invalid_argument if n < 1, std::runtime_error as Writer does.
-  JointWriters(Participant& participant, int n,
-               const std::string& profile = Traits::kWriterProfile) {
-    if (n < 1) throw std::invalid_argument("JointWriters: " + std::to_string(n) + " joints (expected >= 1)");
-    for (int i = 1; i <= n; ++i)
-      writers_.push_back(std::make_unique<Writer<Traits>>(
-          participant, JointTopic{static_cast<std::uint16_t>(i)}, profile));
-  }
-  int joints() const noexcept { return static_cast<int>(writers_.size()); }
-  /// Writes `value` on joint value.joint_id's topic; false if that joint is not 1..n or DDS
-  /// refused the sample.
-  bool write(const Value& value) {
-    if (value.joint_id < 1 || value.joint_id > writers_.size()) return false;
-    return writers_[value.joint_id - 1u]->write(value);
-  }
-  /// Joint `joint_id`'s writer (1..n; throws std::out_of_range otherwise).
-  Writer<Traits>& at(std::uint16_t joint_id) { return *writers_.at(joint_id - 1u); }
-  /// Matched readers summed over the joints.
+  int joints() const noexcept { return static_cast<int>(endpoints_.size()); }
+  /// Joint `joint_id`'s endpoint (1..n; throws std::out_of_range otherwise).
+  Endpoint& at(std::uint16_t joint_id) { return *endpoints_.at(joint_id - 1u); }
+  /// Matched remote endpoints summed over the joints.
   int matched() const {
     int sum = 0;
-    for (const auto& w : writers_) sum += w->matched();
+    for (const auto& e : endpoints_) sum += e->matched();
     return sum;
   }
-  /// Waits until every joint's writer has at least one match; false on timeout.
+  /// Number of joints whose endpoint has at least one match.
+  int joints_matched() const {
+    int count = 0;
+    for (const auto& e : endpoints_) count += e->matched() > 0 ? 1 : 0;
+    return count;
+  }
+  /// Waits until every joint's endpoint has at least one match; false on timeout.
   bool wait_for_every_joint(std::chrono::milliseconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (auto& e : writers_) {
+    for (auto& e : endpoints_) {
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
           deadline - std::chrono::steady_clock::now());
       if (!e->wait_for_matched(1, std::max(left, std::chrono::milliseconds(0)))) return false;
     }
     return true;
   }
-  /// Number of joints whose writer has at least one matched reader.
-  int joints_matched() const {
-    int count = 0;
-    for (const auto& w : writers_) count += w->matched() > 0 ? 1 : 0;
-    return count;
-  }
 
- private:
-  std::vector<std::unique_ptr<Writer<Traits>>> writers_;
+ protected:
+  /// Throws std::invalid_argument naming `what` if n < 1.
+  static void check_joints(const char* what, int n) {
+    if (n < 1)
+      throw std::invalid_argument(std::string(what) + ": " + std::to_string(n) +
+                                  " joints (expected >= 1)");
+  }
+  std::vector<std::unique_ptr<Endpoint>> endpoints_;
+};
+
+/// One Writer per joint 1..n, each on its joint's own topic; write() routes a sample by its
+/// joint_id. For the plant (states), the designer (gains) and the launcher (references).
+template <class Traits>
+class JointWriters : public JointEndpoints<Writer<Traits>> {
+ public:
+  using Value = typename Traits::Value;
+  /// Throws std::invalid_argument if n < 1, std::runtime_error as Writer does.
+  JointWriters(Participant& participant, int n,
+               const std::string& profile = Traits::kWriterProfile) {
+    this->check_joints("JointWriters", n);
+    for (int i = 1; i <= n; ++i)
+      this->endpoints_.push_back(std::make_unique<Writer<Traits>>(
+          participant, JointTopic{static_cast<std::uint16_t>(i)}, profile));
+  }
+  /// Writes `value` on joint value.joint_id's topic; false if that joint is not 1..n or DDS
+  /// refused the sample.
+  bool write(const Value& value) {
+    if (value.joint_id < 1 || value.joint_id > this->endpoints_.size()) return false;
+    return this->endpoints_[value.joint_id - 1u]->write(value);
+  }
 };
 
 /// One Reader per joint 1..n, each on its joint's own topic, all waking the same Notifier. For
 /// the plant (commands, status) and the designer (status).
 template <class Traits>
-class JointReaders {
+class JointReaders : public JointEndpoints<Reader<Traits>> {
  public:
   using Value = typename Traits::Value;
   /// Throws std::invalid_argument if n < 1, std::runtime_error as Reader does.
   JointReaders(Participant& participant, int n, Notifier* notifier = nullptr,
                const std::string& profile = Traits::kReaderProfile, std::size_t capacity = 64) {
-    if (n < 1) throw std::invalid_argument("JointReaders: " + std::to_string(n) + " joints (expected >= 1)");
+    this->check_joints("JointReaders", n);
     for (int i = 1; i <= n; ++i)
-      readers_.push_back(std::make_unique<Reader<Traits>>(
+      this->endpoints_.push_back(std::make_unique<Reader<Traits>>(
           participant, JointTopic{static_cast<std::uint16_t>(i)}, notifier, profile, capacity));
   }
-  int joints() const noexcept { return static_cast<int>(readers_.size()); }
   /// Takes one queued sample of any joint's topic (round robin over the joints); `topic_joint`
   /// (if not null) is the joint whose topic it came from, which a well-behaved writer makes
   /// equal to value.joint_id. False if no joint has a sample queued.
   bool take(Received<Value>& out, std::uint16_t* topic_joint = nullptr) {
-    const std::size_t n = readers_.size();
+    const std::size_t n = this->endpoints_.size();
     for (std::size_t step = 0; step < n; ++step) {
       const std::size_t i = (next_ + step) % n;
-      if (readers_[i]->take(out)) {
+      if (this->endpoints_[i]->take(out)) {
         next_ = (i + 1) % n;
         if (topic_joint != nullptr) *topic_joint = static_cast<std::uint16_t>(i + 1);
         return true;
@@ -486,39 +497,14 @@ class JointReaders {
     }
     return false;
   }
-  /// Joint `joint_id`'s reader (1..n; throws std::out_of_range otherwise).
-  Reader<Traits>& at(std::uint16_t joint_id) { return *readers_.at(joint_id - 1u); }
-  /// Matched writers summed over the joints.
-  int matched() const {
-    int sum = 0;
-    for (const auto& r : readers_) sum += r->matched();
-    return sum;
-  }
-  /// Waits until every joint's reader has at least one match; false on timeout.
-  bool wait_for_every_joint(std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (auto& e : readers_) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-          deadline - std::chrono::steady_clock::now());
-      if (!e->wait_for_matched(1, std::max(left, std::chrono::milliseconds(0)))) return false;
-    }
-    return true;
-  }
-  /// Number of joints whose reader has at least one matched writer.
-  int joints_matched() const {
-    int count = 0;
-    for (const auto& r : readers_) count += r->matched() > 0 ? 1 : 0;
-    return count;
-  }
   /// Samples dropped because a joint's queue was full, summed.
   std::uint64_t overflows() const noexcept {
     std::uint64_t sum = 0;
-    for (const auto& r : readers_) sum += r->overflows();
+    for (const auto& r : this->endpoints_) sum += r->overflows();
     return sum;
   }
 
  private:
-  std::vector<std::unique_ptr<Reader<Traits>>> readers_;
   std::size_t next_ = 0;
 };
 
