@@ -292,8 +292,10 @@ class DesignerNode {
     s.start_ns = dds::monotonic_ns();
     const int timeout_ms = req.stage_timeout_ms > 0 ? static_cast<int>(req.stage_timeout_ms)
                                                     : o_.default_stage_timeout_ms;
-    s.deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
     publish_set(s.version, req.k, dds::GainsMode::kStage, 0, req.bumpless);
+    // The agents' time starts when the stage samples are out: a write to a stopped agent can
+    // block this thread (reliable writer), and that must not count against the others.
+    s.deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
     say(o_.quiet, "swap request " + std::to_string(req.request_id) + ": " + check.message +
                       "; staged v" + std::to_string(s.version) + " on every joint (" +
                       (req.bumpless ? "bumpless" : "NOT bumpless") + "), waiting up to " +
@@ -318,6 +320,7 @@ class DesignerNode {
     Swap& s = *swap_;
     const auto now = Clock::now();
     if (s.phase == Phase::kStaging) {
+      drain_status();  // statuses that arrived while this thread was staging (publish_set)
       std::vector<int> missing;
       for (int i = 0; i < n_; ++i) {
         const auto& st = last_[static_cast<std::size_t>(i)];
