@@ -4,6 +4,7 @@
 #
 #   deploy/containers/test-in-container.sh [--base-image IMG] [--rebuild-base] [--jobs N]
 #                                          [--lock FILE] [--out DIR] [--mirror URL]
+#                                          [--build-nice N] [--test-nice N]
 #
 # 1. The base image (default localhost/jointnet-test-base:bookworm; made once, then reused,
 #    --rebuild-base makes it again): a Debian 12 root file system made by mmdebstrap from Debian's
@@ -17,7 +18,10 @@
 #    phase holds `flock FILE` (e.g. a lock shared with other test runs on the same machine).
 #    Packages install-deps.sh lists that an older base image lacks are added to it as one layer
 #    (apt-get download on this host, dpkg -i offline in the container; not a rebuild).
-# Everything runs under nice. Logs and the wall times: OUT/build.log, OUT/test.log,
+# The build runs under nice 19 (--build-nice N) so that it yields to the machine's other work;
+# the test phase runs at normal priority (--test-nice N): its realtime tests and wall-time
+# limits starve beside any normal-priority process when niced (a niced run beside a build had a
+# 3 s design hit its 60 s limit). Logs and the wall times: OUT/build.log, OUT/test.log,
 # OUT/timings.txt (default OUT: a new /tmp/jointnet-test-in-container.XXXXXX). The container is
 # removed at the end, also on failure or Ctrl-C; the base image is kept for the next run
 # (`podman rmi IMG` removes it). Needs root (mmdebstrap's root mode, rootful podman), mmdebstrap,
@@ -32,6 +36,8 @@ rebuild=0
 jobs=$(nproc)
 lock=""
 out=""
+build_nice=19
+test_nice=0
 mirror=http://deb.debian.org/debian
 security=http://deb.debian.org/debian-security
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d;s/^# \{0,1\}//' >&2; exit "$1"; }
@@ -43,11 +49,17 @@ while [ $# -gt 0 ]; do
     --lock) lock=${2:?--lock needs a value}; shift 2 ;;
     --out) out=${2:?--out needs a value}; shift 2 ;;
     --mirror) mirror=${2:?--mirror needs a value}; shift 2 ;;
+    --build-nice) build_nice=${2:?--build-nice needs a value}; shift 2 ;;
+    --test-nice) test_nice=${2:?--test-nice needs a value}; shift 2 ;;
     -h|--help) usage 0 ;;
     *) echo "test-in-container: unknown option '$1'" >&2; usage 64 ;;
   esac
 done
 case "$jobs" in ''|*[!0-9]*|0) echo "test-in-container: --jobs '$jobs': expected a positive integer" >&2; exit 64 ;; esac
+for v in "$build_nice" "$test_nice"; do
+  case "$v" in ''|*[!0-9]*) echo "test-in-container: niceness '$v': expected 0..19" >&2; exit 64 ;; esac
+  [ "$v" -le 19 ] || { echo "test-in-container: niceness '$v': expected 0..19" >&2; exit 64; }
+done
 if [ -n "$lock" ] && ! : >>"$lock"; then
   echo "test-in-container: --lock '$lock': cannot open the lock file" >&2; exit 1
 fi
@@ -69,7 +81,7 @@ elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.0f", b - a }'; }
 timings="$out/timings.txt"
 {
   echo "commit $(git -C "$src" rev-parse HEAD)"
-  echo "started $(date -u +%FT%TZ) nproc $(nproc) jobs $jobs load $(cut -d' ' -f1-3 /proc/loadavg)"
+  echo "started $(date -u +%FT%TZ) nproc $(nproc) jobs $jobs build_nice $build_nice test_nice $test_nice load $(cut -d' ' -f1-3 /proc/loadavg)"
 } >"$timings"
 t_all=$(now)
 
@@ -129,13 +141,13 @@ git clone --quiet --no-local --no-checkout "$src" "$out/src"
 git -C "$out/src" checkout --quiet --detach "$(git -C "$src" rev-parse HEAD)"
 
 # 3. make build, then make test, in the container.
-in_container() {  # in_container LOG CMD...: one container run of CMD in the clone, logged
-  local log=$1; shift
-  nice -n 19 podman run --rm --name "$name" --network none --ulimit host --shm-size 2g \
-    -v "$out/src:/src" -w /src "$base" nice -n 19 "$@" >"$log" 2>&1
+in_container() {  # in_container NICE LOG CMD...: one container run of CMD in the clone, logged
+  local niceness=$1 log=$2; shift 2
+  nice -n "$niceness" podman run --rm --name "$name" --network none --ulimit host --shm-size 2g \
+    -v "$out/src:/src" -w /src "$base" nice -n "$niceness" "$@" >"$log" 2>&1
 }
 t=$(now)
-in_container "$out/build.log" make build JOBS="$jobs" ||
+in_container "$build_nice" "$out/build.log" make build JOBS="$jobs" ||
   { echo "test-in-container: make build failed (log: $out/build.log)" >&2; tail -30 "$out/build.log" >&2; exit 1; }
 echo "build_s $(elapsed "$t" "$(now)")" >>"$timings"
 
@@ -145,10 +157,10 @@ if [ -n "$lock" ]; then
   (
     flock 9
     echo "test_lock_wait_s $(elapsed "$t" "$(now)")" >>"$timings"
-    in_container "$out/test.log" make test JOBS="$jobs"
+    in_container "$test_nice" "$out/test.log" make test JOBS="$jobs"
   ) 9>>"$lock" || status=$?
 else
-  in_container "$out/test.log" make test JOBS="$jobs" || status=$?
+  in_container "$test_nice" "$out/test.log" make test JOBS="$jobs" || status=$?
 fi
 echo "test_s $(elapsed "$t" "$(now)") (exit $status)" >>"$timings"
 echo "total_s $(elapsed "$t_all" "$(now)") finished $(date -u +%FT%TZ) load $(cut -d' ' -f1-3 /proc/loadavg)" >>"$timings"

@@ -9,8 +9,10 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <numeric>
 #include <sstream>
+#include <string>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -294,14 +296,24 @@ int run_child(bool drop_privileges) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
 }
 
+// CAP_SYS_NICE (bit 23) in this process's effective set: root in a container usually lacks it.
+bool has_cap_sys_nice() {
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("CapEff:", 0) == 0) return (std::stoull(line.substr(7), nullptr, 16) >> 23) & 1U;
+  }
+  return false;
+}
+
 TEST(Realtime, AppliesWhatItMayAndReportsTheRefusalWithItsReason) {
-  if (geteuid() != 0) {
-    // Unprivileged already: the refusal path is the one this process takes.
+  if (geteuid() != 0 || !has_cap_sys_nice()) {
+    // Unprivileged already (or root without CAP_SYS_NICE, as in an unprivileged container): the
+    // refusal path is the one this process takes.
     const node::RealtimeReport r = node::apply_realtime({10, "", false});
     ASSERT_EQ(r.items.size(), 1u);
     EXPECT_FALSE(r.items[0].ok);
     EXPECT_THAT(r.items[0].error, HasSubstr("Operation not permitted"));
-    GTEST_SKIP() << "not root: the privileged half is not tested";
+    GTEST_SKIP() << "not root or no CAP_SYS_NICE: the privileged half is not tested";
   }
   EXPECT_EQ(run_child(false), 0) << "as root";
   const int unprivileged = run_child(true);
