@@ -9,6 +9,8 @@
 # `make image`). Domains: 44 loopback, 45 netns, 88 containers. Every deployment is brought up
 # and down by each run. Outputs (latency.json, logs) under OUT_DIR/<placement>_<round>.
 # BENCH_LOCK=FILE: each run holds `flock FILE` (a lock shared with other DDS runs on the machine).
+# BENCH_ARGS="...": more options for every run, e.g. BENCH_ARGS="--rt-priority 80" (SCHED_FIFO;
+# refused inside this machine's containers, bench/RESULTS.md says why).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 src=$(cd "$here/.." && pwd)
@@ -20,7 +22,7 @@ mkdir -p "$out"
 # The shipped containers placement with the image and the manifest's absolute path.
 sed -e "s|^image: .*|image: $image|" -e "s|^manifest: .*|manifest: $src/deploy/k8s/jointnet.yaml|" \
   "$src/deploy/placements/containers.yaml" >"$out/containers.yaml"
-echo "# $(date -u +%FT%TZ) nproc=$(nproc) $(lscpu | grep 'Model name' | sed 's/  */ /g') build=$build duration=${dur}s rounds=$rounds image=$image out=$out" >&2
+echo "# $(date -u +%FT%TZ) nproc=$(nproc) $(lscpu | grep 'Model name' | sed 's/  */ /g') build=$build duration=${dur}s rounds=$rounds image=$image out=$out args=${BENCH_ARGS:-}" >&2
 jn="$build/deploy/jointnet"
 for r in $(seq 1 "$rounds"); do
   for p in loopback netns containers; do
@@ -32,7 +34,8 @@ for r in $(seq 1 "$rounds"); do
     esac
     echo "## $p round $r: load before $(cut -d' ' -f1-3 /proc/loadavg)" | tee "$d.load" >&2
     lock=(); [ -z "${BENCH_LOCK:-}" ] || lock=(flock "$BENCH_LOCK")
-    "${lock[@]}" "$jn" bench latency "${args[@]}" --duration "$dur" --out "$d" --no-plots --quiet >"$d.txt" 2>&1 ||
+    # shellcheck disable=SC2086
+    "${lock[@]}" "$jn" bench latency "${args[@]}" ${BENCH_ARGS:-} --duration "$dur" --out "$d" --no-plots --quiet >"$d.txt" 2>&1 ||
       echo "FAILED: $p round $r (see $d.txt)" >&2
     echo "load after $(cut -d' ' -f1-3 /proc/loadavg)" >>"$d.load"
   done
