@@ -1,5 +1,6 @@
 #include "csdp_runner.hpp"
 
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/types.h>
@@ -113,10 +114,23 @@ bool write_all(int fd, const void* data, std::size_t size) {
   return true;
 }
 
+// CSDP's dense products are small (the 4-joint arm's largest block is 40 x 40): a BLAS thread
+// pool only costs. Where libblas.so.3 is Debian's libopenblas0-pthread (apt's choice when both
+// OpenBLAS variants are installed, as in a fresh Debian 12 image with python3-numpy), a 1.2 s
+// delay-aware design took 350 s on 2 busy cores. OpenBLAS is asked for one thread through its
+// own entry point when it is the BLAS loaded (looked up, not linked: any BLAS works).
+void single_threaded_blas() {
+  using SetThreads = void (*)(int);
+  if (void* f = ::dlsym(RTLD_DEFAULT, "openblas_set_num_threads")) {
+    reinterpret_cast<SetThreads>(f)(1);
+  }
+}
+
 // Runs in the child: builds CSDP's structures, solves, writes the result to fd, _exit()s.
 [[noreturn]] void child_main(const std::vector<int>& sizes, const BlockEntries& c_entries,
                              const std::vector<BlockEntries>& vars, const Eigen::VectorXd& cost,
                              int result_fd) {
+  single_threaded_blas();
   const auto t0 = std::chrono::steady_clock::now();
   const int nblocks = static_cast<int>(sizes.size());
   const int k = static_cast<int>(vars.size());

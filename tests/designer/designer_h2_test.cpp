@@ -270,10 +270,10 @@ TEST(StructuredH2, DelayAwareDesignMarginEqualsBruteForce) {
   jd::DesignOptions o;
   o.method = jd::Method::kStructuredH2;
   o.design_delay = 5;
-  // The optimizer's time limit is wall time (60 s); this design takes ~3 s of CPU, but a starved
-  // test process (a niced containerized run beside a build took 63 s) must still reach the
-  // gradient stop this test is about, so the limit is taken out of the way here.
-  o.h2.time_limit_s = 3600.0;
+  // The optimizer's time limit is wall time (60 s by default); this design takes 1-3 s, but a
+  // starved test process (a niced containerized run beside a build took 63 s) must still reach
+  // the gradient stop this test is about: 240 s, still below ctest's 300 s timeout.
+  o.h2.time_limit_s = 240.0;
   const jd::Design d = jd::design_gains(m, jd::Structure::kDecentralized, o);
   ASSERT_TRUE(d.h2.has_value());
   EXPECT_EQ(d.h2->stop, jd::H2Stop::kGradient);
