@@ -14,10 +14,14 @@
 # analysis and idl sources spend their time instantiating and optimizing, not parsing, and loading
 # a header with Fast DDS, Eigen, JSON and CLI11 made light sources slower (bench/RESULTS.md).
 #
-# Both are OFF by default: with -O1, GCC 12 reports a false -Warray-bounds in std::string's
-# memcpy (tests/designer/designer_io_test.cpp; an error under JOINTNET_WARNINGS_AS_ERRORS), and no
-# whole build with either lever has been measured or verified yet (bench/RESULTS.md).
-set(JOINTNET_TEST_OPTIMIZATION "" CACHE STRING
+# JOINTNET_TEST_OPTIMIZATION is -O1 by default (session 6, bench/RESULTS.md "Build time"): the
+# heavy test sources take 0.76-0.77x the CPU of -O3, every test passes, and the unit tests ran in
+# 30.7 s against 30.0 s at -O3 (the integration tests spend their time in the -O3 executables).
+# An empty value (-DJOINTNET_TEST_OPTIMIZATION=) compiles the tests like the product. JOINTNET_PCH
+# stays OFF: with it, GCC 12 reported a false -Warray-bounds in std::string's memcpy
+# (tests/designer/designer_io_test.cpp; an error under JOINTNET_WARNINGS_AS_ERRORS), and no whole
+# build with it has been measured.
+set(JOINTNET_TEST_OPTIMIZATION "-O1" CACHE STRING
     "Optimization flag of the test code in optimized builds (empty: the build type's own)")
 option(JOINTNET_PCH "Precompile the tests' common headers once for every gtest executable" OFF)
 
