@@ -4,6 +4,12 @@
 //                              (model built once): decentralized LMI, centralized LMI, DARE
 //   BM_ChainLmi/<n>            decentralized LMI on write_synthetic_chain(n), n = 2..32
 //   BM_ChainDare/<n>           the DARE LQR on the same model: the in-run baseline
+//   BM_Design/<method>/<n>     issue 13: the whole decentralized design (design_gains: DARE
+//                              references, the start, the solve, the verification, the analysis)
+//                              by method 0 = lmi, 1 = structured-h2 (auto start: the LMI up to 8
+//                              joints, the per-joint LQR beyond); n = 0 is the CompAct arm, else
+//                              write_synthetic_chain(n). A design that fails (the LMI is
+//                              infeasible at 16 and 32 joints) is timed to its error and labelled.
 // Counters: CSDP iterations, return code, attempts, decision variables.
 #include <benchmark/benchmark.h>
 
@@ -124,6 +130,44 @@ BENCHMARK(BM_ChainDare)
     ->Arg(32)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+void BM_Design(benchmark::State& state) {
+  const bool h2 = state.range(0) == 1;
+  const int n = static_cast<int>(state.range(1));
+  const auto& m = n == 0 ? arm_model() : chain_model(n);
+  jd::DesignOptions o;
+  o.method = h2 ? jd::Method::kStructuredH2 : jd::Method::kLmi;
+  o.lmi.accept_reduced_accuracy = true;  // recorded in the label; verified either way
+  o.lmi.timeout_s = 7200.0;
+  std::string label;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      const jd::Design d = jd::design_gains(m, jd::Structure::kDecentralized, o);
+      benchmark::DoNotOptimize(d.K.data());
+      state.counters["cost_ratio"] = d.analysis.h2_cost / d.analysis.lqr_h2_cost;
+      state.counters["spectral_radius"] = d.analysis.spectral_radius;
+      if (d.lmi) state.counters["csdp_iterations"] = d.lmi->info.iterations;
+      if (d.h2) {
+        state.counters["h2_iterations"] = d.h2->iterations;
+        state.counters["h2_ms"] = d.h2->solve_ms;
+        state.counters["stabilization_stages"] = d.stabilization_stages;
+      }
+      label = (h2 ? "structured-h2 from " + d.start + ", stop " + jd::to_string(d.h2->stop)
+                  : d.lmi->info.solver_status);
+    } catch (const jointnet::Error& e) {
+      label = std::string("FAILED: ") + e.what();
+    }
+    state.SetIterationTime(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  state.SetLabel(label.substr(0, 160));
+}
+BENCHMARK(BM_Design)
+    ->ArgsProduct({{0, 1}, {0, 4, 8, 16, 32}})
+    ->ArgNames({"method", "joints"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime();
 
 }  // namespace
 

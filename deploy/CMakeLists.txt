@@ -91,6 +91,7 @@ add_executable(jointnet
   cli/model_command.cpp
   cli/simulate_command.cpp
   cli/design_command.cpp
+  cli/design_options.cpp
   cli/run_command.cpp
   cli/node_commands.cpp
   cli/swap_command.cpp

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "design_options.hpp"
 #include "jointnet/dds/impairment.hpp"
 #include "jointnet/deploy/experiments/delay_sweep.hpp"
 #include "jointnet/deploy/experiments/experiment.hpp"
@@ -61,13 +62,7 @@ void add_bench_delay_command(CLI::App& bench, ExitCode& /*exit_code*/) {
       ->transform(robot_spec());
   auto* gains = cmd->add_option("--gains", a->o.gains,
                                 "a gains file (default: design once, --design-method)");
-  cmd->add_option_function<std::string>(
-         "--design-method",
-         [a](const std::string& s) {
-           a->o.design_method = jointnet::designer::parse_method(s, "--design-method");
-         },
-         "lmi (default) | structured-h2")
-      ->excludes(gains);
+  for (CLI::Option* d : add_design_options(*cmd, a->o.design)) d->excludes(gains);
   cmd->add_option("--amplitude", a->o.amplitude_rad, "step size on every joint (rad)")
       ->capture_default_str();
   cmd->add_option("--domain", a->o.domain,

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "design_options.hpp"
 #include "jointnet/deploy/experiments/design_study.hpp"
 
 namespace jointnet::cli {
@@ -46,24 +47,10 @@ void add_design_command(CLI::App& app, ExitCode& /*exit_code*/) {
       ->transform(robot_spec());
   cmd->add_option("--structure", o->study.structure, "decentralized | centralized-lmi | lqr")
       ->capture_default_str();
-  cmd->add_option("--method", o->study.method,
-                  "decentralized gains by lmi (the paper's LMI-LQR) | structured-h2 (the true H2 "
-                  "cost minimized over per-joint gains, from the LMI or per-joint LQR)")
-      ->capture_default_str();
-  cmd->add_option("--h2-start", o->study.h2_start,
-                  "structured-h2 start: auto (the LMI up to 8 joints, else the per-joint LQR) | "
-                  "lmi | per-joint-lqr")
-      ->capture_default_str();
+  add_design_options(*cmd, o->study.design, "--method,--design-method");
   cmd->add_flag("--compare", o->study.compare,
                 "also print the LMI, structured-H2 and LQR gains side by side (H2 cost, spectral "
                 "radius, slowest modes, bandwidth, delay margins)");
-  cmd->add_option("--design-delay", o->study.design_delay,
-                  "structured-h2: design for D samples of command delay (0..200)")
-      ->capture_default_str();
-  cmd->add_flag("--design-with-estimator", o->study.with_estimator,
-                "structured-h2: design with the plant's velocity estimator in the loop");
-  cmd->add_flag("!--no-link-velocity", o->study.link_velocity,
-                "structured-h2: Kd = 0 (no link velocity feedback; 5-gain format unchanged)");
   cmd->add_option("--json", o->json_out, "write the design report as JSON");
   cmd->add_option("--export-model", o->model_out,
                   "write the augmented, permuted model {T, A, B, Q, R, beta, delta} as JSON");

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "design_options.hpp"
 #include "jointnet/dds/impairment.hpp"
 #include "jointnet/deploy/experiments/run.hpp"
 #include "jointnet/deploy/experiments/swap.hpp"
@@ -159,14 +160,8 @@ void add_run_command(CLI::App& app, ExitCode& exit_code) {
       ->capture_default_str();
   auto* gains =
       cmd->add_option("--gains", r.gains, "a gains file to run instead of a fresh design");
-  cmd->add_option_function<std::string>(
-         "--design-method",
-         [&r](const std::string& s) {
-           r.design_method = designer::parse_method(s, "--design-method");
-         },
-         "lmi (the paper's LMI-LQR, default) | structured-h2 (the true H2 cost minimized over "
-         "per-joint gains, from the LMI); also designs the --swap-weights/--swap-set set")
-      ->excludes(gains);
+  // The design options (also for the --swap-weights/--swap-set set).
+  for (CLI::Option* d : add_design_options(*cmd, r.design)) d->excludes(gains);
   cmd->add_option("--design-set", r.design_set,
                   "design with these overrides of the robot YAML's design: weights, e.g. "
                   "integrator_on=link_position or Q5=2,R=1,1,1,1 (as jointnet swap --set)")
@@ -185,7 +180,7 @@ void add_run_command(CLI::App& app, ExitCode& exit_code) {
   cmd->callback([c, &exit_code] {
     std::optional<deploy::DeploymentRun> placed;  // before any thread or participant
     if (!c->deploy.empty()) placed.emplace(c->deploy, c->run.launch, c->run.out / "logs");
-    if (c->swap.source.gains_file.empty()) c->swap.source.method = c->run.design_method;
+    if (c->swap.source.gains_file.empty()) c->swap.source.design = c->run.design;
     const deploy::RunOutcome outcome = c->swap.requested()
                                            ? deploy::run_swap_experiment(c->run, c->swap).run
                                            : deploy::run_experiment(c->run);

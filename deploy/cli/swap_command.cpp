@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "design_options.hpp"
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/deploy/experiments/live_swap.hpp"
 #include "jointnet/node/options.hpp"
@@ -55,14 +56,9 @@ void add_swap_command(CLI::App& app, ExitCode& exit_code) {
                               "--weights') design: section, e.g. Q5=2,R=1,1,1,1 (Q1..Q5 = q, qd, "
                               "theta, thetad, z diagonal blocks; R; beta; delta)");
   gains->excludes(weights)->excludes(set);
-  cmd->add_option_function<std::string>(
-         "--method",
-         [o](const std::string& s) {
-           o->swap.source.method = designer::parse_method(s, "--method");
-         },
-         "design the new set with lmi (default) | structured-h2 (from the robot YAML's, "
-         "--weights' or --set weights)")
-      ->excludes(gains);
+  // How the new set is designed (from the robot YAML's, --weights' or --set weights).
+  for (CLI::Option* d : add_design_options(*cmd, o->swap.source.design, "--method,--design-method"))
+    d->excludes(gains);
   cmd->add_option("--bounds", o->swap.bounds,
                   "max |Kp|,|Kd|,|Kpm|,|Kdm|,|Kz| (default 2000,150,2000,10,5)");
   cmd->add_flag(

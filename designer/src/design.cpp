@@ -1,8 +1,11 @@
 #include "jointnet/designer/design.hpp"
 
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <sstream>
 #include <utility>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 
@@ -129,19 +132,92 @@ H2Problem structured_h2_problem(const AugmentedModel& model, bool link_velocity,
   return p;
 }
 
-Eigen::MatrixXd per_joint_lqr(const AugmentedModel& model) {
+Eigen::MatrixXd per_joint_lqr(const AugmentedModel& model, double radius) {
+  if (!(radius > 0.0 && radius <= 1.0))
+    throw ConfigError("per_joint_lqr: radius must be in (0, 1], got " + std::to_string(radius));
   const int n = model.num_joints, m = kStatesPerJoint;
   Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, model.num_states());
   for (int i = 0; i < n; ++i) {
     const int o = per_joint_index(i, 0);
-    const DareResult r = solve_dare(model.A.block(o, o, m, m), model.B.block(o, i, m, 1),
-                                    model.Q.block(o, o, m, m), model.R.block(i, i, 1, 1));
+    const DareResult r =
+        solve_dare(model.A.block(o, o, m, m) / radius, model.B.block(o, i, m, 1) / radius,
+                   model.Q.block(o, o, m, m), model.R.block(i, i, 1, 1));
     K.block(i, o, 1, m) = r.K;
   }
   return K;
 }
 
 namespace {
+
+/// A block-diagonal start for structured-H2 without the LMI.
+struct DecentralizedStart {
+  Eigen::MatrixXd K;  ///< masked
+  std::string name;
+  double rho = 0.0;   ///< its spectral radius on the designed loop
+  std::string tried;  ///< every candidate with its radius (for the error message)
+};
+
+/// The starts tried where the LMI gives none, all on the structure (masked): the per-joint LQR
+/// (each joint's own DARE, the coupling ignored), the same with a prescribed degree of stability
+/// (each joint's roots inside radius 0.999 .. 0.98, a margin against the coupling), and the
+/// block-diagonal part of the centralized LQR, and the per-joint LQR and the block-diagonal LQR
+/// with their integrator gains scaled by 0.3, 0.1, 0.03 (low-gain integral action). The per-joint
+/// LQR if it is inside the δ-disc (the
+/// documented start), else of the others inside the one of least H2 cost; if none is, the one of
+/// least spectral radius (for stabilize_structured).
+template <class Radius>
+DecentralizedStart decentralized_start(const AugmentedModel& model, const H2Problem& problem,
+                                       const Eigen::MatrixXd& lqr_K, const Radius& radius_of) {
+  std::vector<std::pair<std::string, Eigen::MatrixXd>> candidates;
+  candidates.emplace_back("per-joint lqr", per_joint_lqr(model));
+  for (const double r : {0.999, 0.995, 0.99, 0.98}) {
+    std::ostringstream name;
+    name << "per-joint lqr with roots inside " << r;
+    try {
+      candidates.emplace_back(name.str(), per_joint_lqr(model, r));
+    } catch (const jointnet::Error&) {
+      // a joint's block not stabilizable at this radius: not a candidate
+    }
+  }
+  candidates.emplace_back("block-diagonal part of the centralized lqr", lqr_K);
+  // Low-gain integral action: the integrator gains Kz scaled down. On the 32-joint chain every
+  // start above leaves a slow (≈ 0.9 Hz) oscillation of the coupled integrators outside the disc
+  // (spectral radius 1.00001-1.00018); the per-joint LQR with Kz × 0.1 puts it at 0.99992.
+  for (const std::size_t base : {std::size_t{0}, candidates.size() - 1}) {
+    for (const double f : {0.3, 0.1, 0.03}) {
+      Eigen::MatrixXd K = candidates[base].second;
+      for (int i = 0; i < model.num_joints; ++i) K(i, per_joint_index(i, 4)) *= f;
+      std::ostringstream name;
+      name << candidates[base].first << " with Kz x " << f;
+      candidates.emplace_back(name.str(), std::move(K));
+    }
+  }
+  DecentralizedStart best, closest;
+  double best_cost = std::numeric_limits<double>::infinity();
+  closest.rho = std::numeric_limits<double>::infinity();
+  std::ostringstream tried;
+  for (auto& [name, K] : candidates) {
+    const Eigen::MatrixXd Km = K.cwiseProduct(problem.mask);
+    const double rho = radius_of(Km);
+    tried << (tried.tellp() > 0 ? ", " : "") << name << " " << rho;
+    if (rho < closest.rho) closest = {Km, name, rho, {}};
+    if (!(rho < model.delta)) continue;
+    if (&name == &candidates.front().first) return {Km, name, rho, tried.str()};
+    double cost = std::numeric_limits<double>::infinity();
+    try {
+      cost = evaluate_h2(problem, Km, false).cost;
+    } catch (const jointnet::Error&) {
+      continue;  // too close to the unit circle for the Lyapunov solve: not a start
+    }
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = {Km, name, rho, {}};
+    }
+  }
+  DecentralizedStart out = std::isfinite(best_cost) ? best : closest;
+  out.tried = tried.str();
+  return out;
+}
 
 /// The structured-H2 design: the start (the LMI gain if it solves, else the per-joint LQR), then
 /// the minimization; d already has the DARE references.
@@ -181,23 +257,24 @@ void design_structured_h2(const AugmentedModel& model, const DesignOptions& o, D
     K0.resize(0, 0);
   }
   if (K0.size() == 0) {
-    K0 = per_joint_lqr(model).cwiseProduct(problem.mask);
-    const double rho = inside(K0);
-    if (!(rho < model.delta)) {
+    const DecentralizedStart s = decentralized_start(model, problem, d.lqr.K, inside);
+    K0 = s.K;
+    d.start = s.name;
+    if (!(s.rho < model.delta)) {
       try {
         K0 = stabilize_structured(problem, K0, o.h2, d.stabilization_stages,
                                   d.stabilization_iterations);
       } catch (const InfeasibleError& e) {
         std::ostringstream os;
-        os << "structured-h2: no start inside the delta-disc: " << d.start_note
-           << "; the per-joint LQR gains give spectral radius " << rho
-           << " >= delta = " << model.delta << ", and " << e.what();
+        os << "structured-h2: no start inside the delta-disc = " << model.delta << ": "
+           << d.start_note << (d.start_note.empty() ? "" : "; ")
+           << "the block-diagonal starts give " << s.tried << "; from the " << s.name << ", "
+           << e.what();
         throw InfeasibleError(os.str());
       }
       std::ostringstream os;
-      os << "per-joint lqr (spectral radius " << rho << "), stabilized in "
-         << d.stabilization_stages << " continuation stage(s), " << d.stabilization_iterations
-         << " iterations";
+      os << s.name << " (spectral radius " << s.rho << "), stabilized in " << d.stabilization_stages
+         << " continuation stage(s), " << d.stabilization_iterations << " iterations";
       d.start = os.str();
     }
   }
@@ -207,6 +284,20 @@ void design_structured_h2(const AugmentedModel& model, const DesignOptions& o, D
 }
 
 }  // namespace
+
+void check_design_options(const DesignOptions& o) {
+  if (o.design_delay < 0 || o.design_delay > 200)
+    throw ConfigError("--design-delay: expected 0..200 samples, got " +
+                      std::to_string(o.design_delay));
+  if ((o.design_delay != 0 || !o.estimator_b.empty()) && o.method != Method::kStructuredH2)
+    throw ConfigError(
+        "--design-delay / --design-with-estimator need --method structured-h2: the LMI of eq. (14) "
+        "is state feedback on x, and the delayed commands or filter states are not measured");
+  if (!o.link_velocity && o.method != Method::kStructuredH2)
+    throw ConfigError(
+        "--no-link-velocity (Kd = 0) needs --method structured-h2: with the LMI, "
+        "K = Y P^-1 with a zero entry is not a convex constraint on (P, Y)");
+}
 
 Design design_gains(const AugmentedModel& model, Structure structure, LmiOptions options) {
   DesignOptions o;
@@ -220,14 +311,7 @@ Design design_gains(const AugmentedModel& model, Structure structure, const Desi
                       to_string(structure) +
                       " has no structure to optimize over (its optimum is "
                       "the LQR)");
-  if ((o.design_delay != 0 || !o.estimator_b.empty()) && o.method != Method::kStructuredH2)
-    throw ConfigError(
-        "--design-delay / --design-with-estimator need --method structured-h2: the LMI of eq. (14) "
-        "is state feedback on x, and the delayed commands or filter states are not measured");
-  if (!o.link_velocity && o.method != Method::kStructuredH2)
-    throw ConfigError(
-        "--no-link-velocity (Kd = 0) needs --method structured-h2: with the LMI, "
-        "K = Y P^-1 with a zero entry is not a convex constraint on (P, Y)");
+  check_design_options(o);
   LmiOptions options = o.lmi;
   check_controllable(model);
   Design d;

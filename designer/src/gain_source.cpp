@@ -5,6 +5,7 @@
 
 #include "jointnet/designer/design.hpp"
 #include "jointnet/designer/errors.hpp"
+#include "jointnet/plant/sensors.hpp"
 #include "jointnet/text.hpp"
 
 namespace jointnet::designer {
@@ -82,6 +83,47 @@ DesignWeights apply_weight_overrides(DesignWeights w, const std::string& spec, i
   return w;
 }
 
+bool DesignChoice::is_default() const {
+  return method == Method::kLmi && h2_start == H2Start::kAuto && delay_samples == 0 &&
+         !with_estimator && link_velocity;
+}
+
+std::string DesignChoice::describe() const {
+  std::string s = to_string(method);
+  if (h2_start != H2Start::kAuto) s += ", start " + to_string(h2_start);
+  if (delay_samples != 0) s += ", " + std::to_string(delay_samples) + " samples of command delay";
+  if (with_estimator) s += ", the velocity estimator";
+  if (!link_velocity) s += ", Kd = 0";
+  return s;
+}
+
+DesignOptions design_options_for(const plant::RobotModel& robot, const DesignChoice& c) {
+  DesignOptions o;
+  o.method = c.method;
+  o.h2_start = c.h2_start;
+  o.design_delay = c.delay_samples;
+  o.link_velocity = c.link_velocity;
+  if (c.with_estimator) {
+    const auto& sp = robot.sensors();
+    const plant::ButterworthDifferentiator bw(
+        sp.velocity_filter_order, sp.velocity_filter_cutoff_hz, robot.sample_period_s());
+    o.estimator_b = bw.b();
+    o.estimator_a = bw.a();
+  }
+  check_design_options(o);
+  return o;
+}
+
+void check_design_choice(const DesignChoice& c) {
+  DesignOptions o;
+  o.method = c.method;
+  o.h2_start = c.h2_start;
+  o.design_delay = c.delay_samples;
+  o.link_velocity = c.link_velocity;
+  if (c.with_estimator) o.estimator_b = {1.0};  // only whether there is one is checked
+  check_design_options(o);
+}
+
 GainSet gain_set_for(const plant::RobotModel& robot, const std::string& robot_path,
                      const GainSource& src) {
   const int n = robot.num_joints();
@@ -89,11 +131,11 @@ GainSet gain_set_for(const plant::RobotModel& robot, const std::string& robot_pa
     if (!src.weights_file.empty() || !src.set.empty())
       throw ConfigError("--gains " + src.gains_file +
                         ": give either a gains file or weights (--weights/--set), not both");
-    if (src.method != Method::kLmi)
+    if (!src.design.is_default())
       throw ConfigError("--gains " + src.gains_file +
                         ": a gains file is not designed; give "
-                        "either it or a design method (" +
-                        to_string(src.method) + "), not both");
+                        "either it or design options (" +
+                        src.design.describe() + "), not both");
     GainSet g = load_gains_yaml(src.gains_file, n);
     if (std::abs(g.period_s - robot.sample_period_s()) > 1e-12 * robot.sample_period_s())
       throw ConfigError(src.gains_file + ": period_s = " + format_number(g.period_s) +
@@ -104,9 +146,8 @@ GainSet gain_set_for(const plant::RobotModel& robot, const std::string& robot_pa
   const std::string wfile = src.weights_file.empty() ? robot_path : src.weights_file;
   DesignWeights w = load_design_weights(wfile, n);
   if (!src.set.empty()) w = apply_weight_overrides(w, src.set, n);
+  const DesignOptions options = design_options_for(robot, src.design);
   const AugmentedModel model = augmented_model_for(robot, w);
-  DesignOptions options;
-  options.method = src.method;
   const Design d = design_gains(model, Structure::kDecentralized, options);
   GainSet g = gains_from_matrix(d.K);
   g.robot = robot.name();

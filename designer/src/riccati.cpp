@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -89,13 +90,19 @@ struct SchurForm {
   double rho = 0.0;
 };
 
-SchurForm stable_schur(const Eigen::MatrixXd& A, const char* what) {
+SchurForm schur_form(const Eigen::MatrixXd& A, const char* what) {
   Eigen::ComplexSchur<Eigen::MatrixXd> schur(A);
   if (schur.info() != Eigen::Success) {
     throw SolverError(std::string(what) + ": Schur decomposition did not converge", 1);
   }
   SchurForm f{schur.matrixT(), schur.matrixU(), 0.0};
   for (Eigen::Index i = 0; i < f.T.rows(); ++i) f.rho = std::max(f.rho, std::abs(f.T(i, i)));
+  if (!std::isfinite(f.rho)) f.rho = std::numeric_limits<double>::infinity();
+  return f;
+}
+
+SchurForm stable_schur(const Eigen::MatrixXd& A, const char* what) {
+  SchurForm f = schur_form(A, what);
   if (!(f.rho < 1.0)) {
     std::ostringstream os;
     os << what << ": the closed loop is not stable (spectral radius " << f.rho
@@ -139,11 +146,10 @@ LyapunovSolution solve_discrete_lyapunov_checked(const Eigen::MatrixXd& A, const
   return s;
 }
 
-LyapunovPair solve_closed_loop_gramians(const Eigen::MatrixXd& Acl, const Eigen::MatrixXd& Wc,
-                                        const Eigen::MatrixXd& Wo, double tol) {
-  check_square_pair("solve_closed_loop_gramians", Acl, Wc);
-  check_square_pair("solve_closed_loop_gramians", Acl, Wo);
-  const SchurForm f = stable_schur(Acl, "solve_closed_loop_gramians");
+namespace {
+
+LyapunovPair gramians_of(const SchurForm& f, const Eigen::MatrixXd& Acl, const Eigen::MatrixXd& Wc,
+                         const Eigen::MatrixXd& Wo, double tol) {
   LyapunovPair out;
   out.spectral_radius = f.rho;
   out.P = real_symmetric(f.U, stein_upper(f.T, f.U.adjoint() * Wc.cast<cd>() * f.U));
@@ -158,6 +164,29 @@ LyapunovPair solve_closed_loop_gramians(const Eigen::MatrixXd& Acl, const Eigen:
   check_residual("solve_closed_loop_gramians (P)", out.residual_P, tol);
   check_residual("solve_closed_loop_gramians (L)", out.residual_L, tol);
   return out;
+}
+
+}  // namespace
+
+LyapunovPair solve_closed_loop_gramians(const Eigen::MatrixXd& Acl, const Eigen::MatrixXd& Wc,
+                                        const Eigen::MatrixXd& Wo, double tol) {
+  check_square_pair("solve_closed_loop_gramians", Acl, Wc);
+  check_square_pair("solve_closed_loop_gramians", Acl, Wo);
+  return gramians_of(stable_schur(Acl, "solve_closed_loop_gramians"), Acl, Wc, Wo, tol);
+}
+
+LyapunovPair closed_loop_gramians_within(const Eigen::MatrixXd& Acl, const Eigen::MatrixXd& Wc,
+                                         const Eigen::MatrixXd& Wo, double radius_limit,
+                                         double tol) {
+  check_square_pair("closed_loop_gramians_within", Acl, Wc);
+  check_square_pair("closed_loop_gramians_within", Acl, Wo);
+  const SchurForm f = schur_form(Acl, "closed_loop_gramians_within");
+  if (!(f.rho < std::min(radius_limit, 1.0))) {
+    LyapunovPair out;
+    out.spectral_radius = f.rho;
+    return out;
+  }
+  return gramians_of(f, Acl, Wc, Wo, tol);
 }
 
 DareResult solve_dare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,

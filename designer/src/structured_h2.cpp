@@ -2,6 +2,7 @@
 #include "jointnet/designer/structured_h2.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <complex>
@@ -47,6 +48,16 @@ void check_gain(const H2Problem& p, const Eigen::MatrixXd& K) {
                       "x" + std::to_string(p.C.rows()) + ", got " + dims(K));
 }
 
+/// J = tr(W_o P) and ∇J = 2 (R K C − Bᵀ L A_cl) P Cᵀ (masked) from the two Gramians of A_cl.
+void from_gramians(const H2Problem& p, const Eigen::MatrixXd& KC, const Eigen::MatrixXd& Acl,
+                   const Eigen::MatrixXd& Wo, const LyapunovPair& g, H2Evaluation& out) {
+  out.cost = (Wo * g.P).trace();
+  out.spectral_radius = g.spectral_radius;
+  out.lyapunov_residual = std::max(g.residual_P, g.residual_L);
+  out.gradient =
+      (2.0 * (p.R * KC - p.B.transpose() * g.L * Acl) * g.P * p.C.transpose()).cwiseProduct(p.mask);
+}
+
 }  // namespace
 
 std::string to_string(H2Stop stop) {
@@ -79,12 +90,7 @@ H2Evaluation evaluate_h2(const H2Problem& p, const Eigen::MatrixXd& K, bool with
     out.lyapunov_residual = s.relative_residual;
     return out;
   }
-  const LyapunovPair g = solve_closed_loop_gramians(Acl, p.W, Wo);
-  out.cost = (Wo * g.P).trace();
-  out.spectral_radius = g.spectral_radius;
-  out.lyapunov_residual = std::max(g.residual_P, g.residual_L);
-  out.gradient = 2.0 * (p.R * KC - p.B.transpose() * g.L * Acl) * g.P * p.C.transpose();
-  out.gradient = out.gradient.cwiseProduct(p.mask);
+  from_gramians(p, KC, Acl, Wo, solve_closed_loop_gramians(Acl, p.W, Wo), out);
   return out;
 }
 
@@ -149,12 +155,16 @@ Point evaluate_point(const H2Problem& p, const ScaledProblem& sp, const Eigen::V
   Point pt;
   pt.theta = theta;
   pt.K = sp.gain(theta);
-  // Stability first (cheap): a trial outside the disc is refused before any Lyapunov solve.
-  Eigen::EigenSolver<Eigen::MatrixXd> es(p.A - p.B * pt.K * p.C, false);
-  if (es.info() != Eigen::Success) return pt;
-  pt.rho = es.eigenvalues().cwiseAbs().maxCoeff();
+  // One Schur form of A_cl for the radius and both Gramians: a trial outside the disc is
+  // refused before any Lyapunov solve. As evaluate_h2(), without its separate checks.
+  const Eigen::MatrixXd KC = pt.K * p.C;
+  const Eigen::MatrixXd Acl = p.A - p.B * KC;
+  const Eigen::MatrixXd Wo = p.Q + KC.transpose() * p.R * KC;
+  const LyapunovPair g = closed_loop_gramians_within(Acl, p.W, Wo, p.delta);
+  pt.rho = g.spectral_radius;
   if (!(pt.rho < p.delta)) return pt;
-  const H2Evaluation e = evaluate_h2(p, pt.K, true);
+  H2Evaluation e;
+  from_gramians(p, KC, Acl, Wo, g, e);
   pt.f = e.cost / sp.j0();
   pt.g = sp.scaled_gradient(e.gradient);
   pt.ok = std::isfinite(pt.f) && pt.g.allFinite();
@@ -294,6 +304,10 @@ Eigen::MatrixXd stabilize_structured(const H2Problem& p, Eigen::MatrixXd K,
                                      int max_stages) {
   check_problem(p);
   check_gain(p, K);
+  if (!(o.stabilize_time_limit_s > 0.0))
+    throw ConfigError("structured H2: stabilize_time_limit_s must be > 0");
+  const auto t0 = Clock::now();
+  const auto elapsed_s = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   stages = 0;
   iterations = 0;
   const auto radius = [&](const Eigen::MatrixXd& G) {
@@ -301,11 +315,20 @@ Eigen::MatrixXd stabilize_structured(const H2Problem& p, Eigen::MatrixXd K,
     return es.eigenvalues().cwiseAbs().maxCoeff();
   };
   double rho = radius(K);
+  const double start_rho = rho;
+  bool stalled = false;
   while (!(rho < p.delta)) {
-    if (stages >= max_stages || !std::isfinite(rho)) {
+    const double left_s = o.stabilize_time_limit_s - elapsed_s();
+    if (stalled || stages >= max_stages || !std::isfinite(rho) || !(left_s > 0.0)) {
       std::ostringstream os;
-      os << "structured H2: no decentralized gain inside the delta-disc found: after " << stages
-         << " continuation stages the spectral radius is " << rho << " >= delta = " << p.delta;
+      os << "structured H2: no decentralized gain inside the delta-disc found: " << stages
+         << " continuation stage(s) took the spectral radius from " << start_rho << " to " << rho
+         << " >= delta = " << p.delta << " and stopped: "
+         << (stalled           ? "no progress in the last stage"
+             : !(left_s > 0.0) ? "the stabilization's time limit of " +
+                                     std::to_string(o.stabilize_time_limit_s) + " s"
+             : stages >= max_stages ? std::to_string(max_stages) + " stages"
+                                    : "the radius is not finite");
       throw InfeasibleError(os.str());
     }
     const double gamma = 1.001 * rho;
@@ -315,16 +338,16 @@ Eigen::MatrixXd stabilize_structured(const H2Problem& p, Eigen::MatrixXd K,
     scaled.delta = 1.0;
     StructuredH2Options so = o;
     so.stop_below_radius = p.delta / gamma;
+    so.time_limit_s = std::min(o.time_limit_s, left_s);
     const StructuredH2Result r = minimize_structured_h2(scaled, K, so);
     ++stages;
     iterations += r.iterations;
-    K = r.K;
-    const double next = radius(K);
+    const double next = radius(r.K);
     if (!(next < rho * (1.0 - 1e-9)) && r.stop != H2Stop::kRadiusReached) {
-      rho = next;
-      stages = max_stages;  // no progress: report it on the next pass
+      stalled = true;  // keep the best gain and its radius for the message
       continue;
     }
+    K = r.K;
     rho = next;
   }
   return K;

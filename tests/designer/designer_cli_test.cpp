@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include <sys/wait.h>
+
 #include "jointnet/designer/analysis.hpp"
 #include "jointnet/designer/gains_file.hpp"
 
@@ -161,6 +163,28 @@ TEST(DesignerCli, BadMethodValuesAreClearErrors) {
        "integrator_on: expected motor_position or link_position, got 'motor'"},
       {"run --design-method structured-h2 --gains x.yaml --out " + (dir / "r").string(),
        "--gains excludes --design-method"},
+      // The same design options on every command that designs (one helper, the same checks).
+      {"design --design-delay 201", "--design-delay: expected 0..200 samples, got 201"},
+      {"run --design-delay 300 --out " + (dir / "r").string(),
+       "--design-delay: expected 0..200 samples, got 300"},
+      {"run --design-delay 5 --out " + (dir / "r").string(),
+       "--design-delay / --design-with-estimator need --method structured-h2"},
+      {"run --h2-start sometimes --out " + (dir / "r").string(),
+       "--h2-start: expected auto, lmi or per-joint-lqr, got 'sometimes'"},
+      {"run --design-delay x --out " + (dir / "r").string(), "--design-delay"},
+      {"bench delay --no-link-velocity --out " + (dir / "b").string(),
+       "--no-link-velocity (Kd = 0) needs --method structured-h2"},
+      {"bench delay --design-delay -3 --out " + (dir / "b").string(),
+       "--design-delay: expected 0..200 samples, got -3"},
+      {"bench delay --gains x.yaml --design-with-estimator --out " + (dir / "b").string(),
+       "--gains excludes --design-with-estimator"},
+      {"bench latency --design-with-estimator --out " + (dir / "l").string(),
+       "--design-delay / --design-with-estimator need --method structured-h2"},
+      {"bench latency --design-method sdp --out " + (dir / "l").string(),
+       "--design-method: expected lmi or structured-h2, got 'sdp'"},
+      {"swap --design-delay 4",
+       "--design-delay / --design-with-estimator need --method structured-h2"},
+      {"swap --method structured-h2 --gains x.yaml", "--gains excludes --method"},
   };
   int i = 0;
   for (const auto& [args, message] : cases) {
@@ -171,30 +195,89 @@ TEST(DesignerCli, BadMethodValuesAreClearErrors) {
   }
 }
 
-// Link-side accuracy (issue 13): with the integrator on the link position (--design-set
-// integrator_on=link_position) a lockstep step run settles every link within 1 mrad of its
-// reference (the paper's motor-position integrator leaves about 20 mrad on joints 1-2), for both
-// methods (8 s phases: with 5 s one joint was still 1.6 mrad off). Real processes over DDS,
-// domain 52.
+// Link-side accuracy (issue 13, part 3): with the integrator on the link position (--design-set
+// integrator_on=link_position) the paper experiment in lockstep (each joint's 10° step in its
+// own phase, then the sine) settles every link within 1 mrad of its reference — the paper's
+// motor-position integrator leaves about 21 mrad on joints 1-2 — with no more overshoot on any
+// joint than the paper's default run beside it (LMI, motor-position integrator). The
+// structured-H2 gains reach 1 mrad too (a step of every joint at once, 8 s: with 5 s one joint
+// was still 1.6 mrad off). Real processes over DDS, domain 52.
 TEST(DesignerCli, LinkIntegratorReachesOneMilliradianInLockstep) {
   const fs::path dir = fs::path(JOINTNET_BINARY_DIR) / "designer_cli_link";
   fs::remove_all(dir);
   fs::create_directories(dir);
-  for (const std::string method : {"lmi", "structured-h2"}) {
-    const fs::path out = dir / method;
-    ASSERT_EQ(run_any("run --mode lockstep --experiment step --duration 8 --no-plots --quiet "
-                      "--domain 52 --design-set integrator_on=link_position --design-method " +
-                          method + " --out " + out.string(),
-                      dir / (method + ".txt")),
-              0)
-        << read_text(dir / (method + ".txt"));
-    const auto s = read_json(out / "summary.json");
-    ASSERT_EQ(s["joints"].size(), 4u);
-    for (const auto& j : s["joints"]) {
-      SCOPED_TRACE(method + " " + j.dump());
-      EXPECT_TRUE(j["step"]["settled"].get<bool>());
-      EXPECT_LE(std::abs(j["step"]["steady_state_error_rad"].get<double>()), 1e-3);
+  const auto run_joints = [&](const std::string& name, const std::string& args, bool must_pass) {
+    const fs::path out = dir / name;
+    const int rc = run_any(
+        "run --mode lockstep --no-plots --quiet --domain 52 " + args + " --out " + out.string(),
+        dir / (name + ".txt"));
+    if (must_pass) {
+      EXPECT_EQ(rc, 0) << read_text(dir / (name + ".txt"));
     }
+    if (!fs::exists(out / "summary.json")) {
+      ADD_FAILURE() << name << ": no summary.json\n" << read_text(dir / (name + ".txt"));
+      return nlohmann::json::array();
+    }
+    return read_json(out / "summary.json")["joints"];
+  };
+  const std::string link = " --design-set integrator_on=link_position";
+  const auto paper = run_joints("paper_default", "--experiment paper", false);
+  const auto paper_link = run_joints("paper_link", "--experiment paper" + link, true);
+  ASSERT_EQ(paper.size(), 4u);
+  ASSERT_EQ(paper_link.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& d = paper[i]["step"];
+    const auto& l = paper_link[i]["step"];
+    SCOPED_TRACE("joint " + std::to_string(i + 1) + ": default " + d.dump() + ", link integrator " +
+                 l.dump());
+    EXPECT_TRUE(l["settled"].get<bool>());
+    EXPECT_LE(std::abs(l["steady_state_error_rad"].get<double>()), 1e-3);
+    EXPECT_LE(l["overshoot_pct"].get<double>(), d["overshoot_pct"].get<double>());
   }
+  // The paper's default really is off by the spring's gravity deflection on joints 1-2.
+  EXPECT_GT(std::abs(paper[0]["step"]["steady_state_error_rad"].get<double>()), 10e-3);
+  const auto h2 = run_joints(
+      "h2_link", "--experiment step --duration 8 --design-method structured-h2" + link, true);
+  ASSERT_EQ(h2.size(), 4u);
+  for (const auto& j : h2) {
+    SCOPED_TRACE("structured-h2 " + j.dump());
+    EXPECT_TRUE(j["step"]["settled"].get<bool>());
+    EXPECT_LE(std::abs(j["step"]["steady_state_error_rad"].get<double>()), 1e-3);
+  }
+  fs::remove_all(dir);
+}
+
+// Every command that designs takes the design options of `jointnet design` (one CLI helper):
+// `jointnet run` with structured-h2, a design delay, the estimator and Kd = 0 runs exactly the
+// gains `jointnet design` writes for the same options, and says how they were designed. Real
+// processes over DDS (lockstep), domain 53; the run's own checks are not what is tested here.
+TEST(DesignerCli, RunDesignsWithTheOptionsOfDesign) {
+  const fs::path dir = fs::path(JOINTNET_BINARY_DIR) / "designer_cli_options";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string options = " --design-delay 3 --design-with-estimator --no-link-velocity ";
+  ASSERT_EQ(run("--method structured-h2" + options + "--gains-out " + (dir / "g.yaml").string(),
+                dir / "design.txt"),
+            0)
+      << read_text(dir / "design.txt");
+  const int rc = run_any(
+      "run --mode lockstep --experiment step --duration 3 --no-plots --quiet "
+      "--domain 53 --design-method structured-h2" +
+          options + "--out " + (dir / "run").string(),
+      dir / "run.txt");
+  ASSERT_TRUE(WIFEXITED(rc)) << read_text(dir / "run.txt");
+  EXPECT_TRUE(WEXITSTATUS(rc) == 0 || WEXITSTATUS(rc) == 6) << read_text(dir / "run.txt");
+  const jd::GainSet designed = jd::load_gains_yaml(dir / "g.yaml", 4);
+  const jd::GainSet ran = jd::load_gains_yaml(dir / "run" / "gains.yaml", 4);
+  for (int i = 0; i < 4; ++i) {
+    const auto a = designed.joints[static_cast<std::size_t>(i)].as_array();
+    const auto b = ran.joints[static_cast<std::size_t>(i)].as_array();
+    for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k], b[k]) << "joint " << i + 1;
+    EXPECT_EQ(b[1], 0.0) << "Kd of joint " << i + 1;
+  }
+  const auto s = read_json(dir / "run" / "summary.json");
+  EXPECT_EQ(s["gains_source"],
+            "designed for this run: structured-h2, 3 samples of command delay, the velocity "
+            "estimator, Kd = 0");
   fs::remove_all(dir);
 }

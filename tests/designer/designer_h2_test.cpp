@@ -1,6 +1,7 @@
 // Structured-optimal H2 gains (issue 13): the gradient against finite differences, the optimum
 // stable, inside the δ-disc and not worse than its start, the block-diagonal-LQR fixed point, the
-// paper's arm (price of decentralization), Kd = 0, and the bad inputs.
+// paper's arm (price of decentralization), Kd = 0, the design choice of every command, the
+// block-diagonal starts of the long chains, and the bad inputs.
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -13,9 +14,13 @@
 #include "jointnet/designer/delay.hpp"
 #include "jointnet/designer/design.hpp"
 #include "jointnet/designer/errors.hpp"
+#include "jointnet/designer/gain_source.hpp"
+#include "jointnet/designer/gains_file.hpp"
 #include "jointnet/designer/riccati.hpp"
 #include "jointnet/designer/structured_h2.hpp"
 #include "jointnet/plant/robot_model.hpp"
+#include "jointnet/plant/sensors.hpp"
+#include "jointnet/plant/synthetic_chain.hpp"
 
 namespace jd = jointnet::designer;
 
@@ -287,4 +292,93 @@ TEST(StructuredH2, DelayAwareDesignMarginEqualsBruteForce) {
   EXPECT_THROW(jd::design_gains(m, jd::Structure::kDecentralized, lmi), jd::ConfigError);
   o.design_delay = -1;
   EXPECT_THROW(jd::design_gains(m, jd::Structure::kDecentralized, o), jd::ConfigError);
+}
+
+// The design choice every command takes (DesignChoice, gain_source.hpp) designs exactly what
+// design_gains designs with the same options; the estimator's coefficients are the robot's
+// velocity estimator's; a gains file with design options and the options that need
+// structured-h2 with the LMI are refused, naming the option.
+TEST(StructuredH2, DesignChoiceReachesTheDesign) {
+  const auto robot = jointnet::plant::RobotModel::load(kArm);
+  jd::DesignChoice c;
+  c.method = jd::Method::kStructuredH2;
+  c.delay_samples = 2;
+  c.with_estimator = true;
+  const jd::DesignOptions o = jd::design_options_for(robot, c);
+  EXPECT_EQ(o.design_delay, 2);
+  const auto& sp = robot.sensors();
+  const jointnet::plant::ButterworthDifferentiator bw(
+      sp.velocity_filter_order, sp.velocity_filter_cutoff_hz, robot.sample_period_s());
+  EXPECT_EQ(o.estimator_b, bw.b());
+  EXPECT_EQ(o.estimator_a, bw.a());
+  const jd::Design d = jd::design_gains(arm_model(), jd::Structure::kDecentralized, o);
+  const jd::GainSet g = jd::gain_set_for(robot, kArm.string(), {"", "", "", c});
+  EXPECT_EQ(jd::gains_to_matrix(g), d.K);
+  EXPECT_EQ(c.describe(), "structured-h2, 2 samples of command delay, the velocity estimator");
+  EXPECT_FALSE(c.is_default());
+  EXPECT_TRUE(jd::DesignChoice{}.is_default());
+
+  const auto message = [&](const jd::DesignChoice& bad, const jd::GainSource& src) {
+    try {
+      (void)jd::gain_set_for(robot, kArm.string(), src);
+    } catch (const jd::ConfigError& e) {
+      EXPECT_THROW(jd::check_design_choice(bad), jd::ConfigError);
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  jd::DesignChoice lmi_delay;
+  lmi_delay.delay_samples = 1;
+  EXPECT_NE(message(lmi_delay, {"", "", "", lmi_delay}).find("--design-delay"), std::string::npos);
+  jd::DesignChoice lmi_kd;
+  lmi_kd.link_velocity = false;
+  EXPECT_NE(message(lmi_kd, {"", "", "", lmi_kd}).find("--no-link-velocity"), std::string::npos);
+  jd::DesignChoice far = c;
+  far.delay_samples = 201;
+  EXPECT_NE(message(far, {"", "", "", far}).find("expected 0..200 samples, got 201"),
+            std::string::npos);
+  EXPECT_THROW((void)jd::gain_set_for(robot, kArm.string(), {"some.yaml", "", "", c}),
+               jd::ConfigError);
+  EXPECT_NO_THROW(jd::check_design_choice(c));
+}
+
+// Where the per-joint LQR start is outside the δ-disc (the 16- and 32-joint synthetic chains:
+// the coupled integrators' slow oscillation at spectral radius 1.0002), structured-H2 finds
+// another block-diagonal start inside it (the block-diagonal LQR, low-gain integral action) and
+// returns a stable decentralized gain, never worse than that start. BFGS is cut to 1 s here (the
+// full design is in bench/designer_bench.cpp, BM_Design). Also: per_joint_lqr(model, r) puts
+// each joint's own closed loop inside radius r.
+TEST(StructuredH2, LongChainsGetAStableDecentralizedStart) {
+  for (const int n : {16, 32}) {
+    SCOPED_TRACE("chain:" + std::to_string(n));
+    const auto yaml = jointnet::plant::resolve_robot_spec("chain:" + std::to_string(n));
+    const auto robot = jointnet::plant::RobotModel::load(yaml);
+    const auto m = jd::augmented_model_for(robot, jd::default_weights(n));
+    ASSERT_GE(jd::spectral_radius(m, jd::per_joint_lqr(m)), m.delta);
+    jd::DesignOptions o;
+    o.method = jd::Method::kStructuredH2;
+    o.h2.time_limit_s = 1.0;
+    const jd::Design d = jd::design_gains(m, jd::Structure::kDecentralized, o);
+    std::cout << "chain:" << n << ": start " << d.start << ", J " << d.h2->start_cost << " -> "
+              << d.h2->cost << ", ratio " << d.analysis.cost_ratio << ", radius "
+              << d.analysis.spectral_radius << "\n";
+    EXPECT_NE(d.start.rfind("per-joint lqr (", 0), 0u);  // not the unstable per-joint LQR
+    EXPECT_EQ(d.stabilization_stages, 0);
+    EXPECT_LT(d.analysis.spectral_radius, m.delta);
+    EXPECT_LE(d.h2->cost, d.h2->start_cost);
+    int off_structure = 0;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < m.num_states(); ++j)
+        off_structure += j / jd::kStatesPerJoint != i && d.K(i, j) != 0.0;
+    EXPECT_EQ(off_structure, 0);
+  }
+  const auto& arm = arm_model();
+  const Eigen::MatrixXd K = jd::per_joint_lqr(arm, 0.99);
+  for (int i = 0; i < arm.num_joints; ++i) {
+    const int o = jd::per_joint_index(i, 0);
+    const Eigen::MatrixXd Acl =
+        arm.A.block(o, o, 5, 5) - arm.B.block(o, i, 5, 1) * K.block(i, o, 1, 5);
+    EXPECT_LT(Eigen::EigenSolver<Eigen::MatrixXd>(Acl).eigenvalues().cwiseAbs().maxCoeff(), 0.99);
+  }
+  EXPECT_THROW(jd::per_joint_lqr(arm, 0.0), jd::ConfigError);
 }

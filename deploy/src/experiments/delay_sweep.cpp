@@ -81,8 +81,8 @@ Prediction predict(const DelaySweepOptions& o) {
   const int n = p.robot.num_joints();
   const auto model =
       designer::augmented_model_for(p.robot, designer::load_design_weights(o.robot, n));
-  designer::write_gains_yaml(
-      p.gains, designer::gain_set_for(p.robot, o.robot, {o.gains, "", "", o.design_method}));
+  designer::write_gains_yaml(p.gains,
+                             designer::gain_set_for(p.robot, o.robot, {o.gains, "", "", o.design}));
   const Eigen::MatrixXd K = designer::gains_to_matrix(designer::load_gains_yaml(p.gains, n));
   const auto& sp = p.robot.sensors();
   if (!o.ideal_sensors && !sp.velocity_filter_ideal) {
@@ -327,6 +327,7 @@ void write_text(const fs::path& path, const std::string& text) {
 
 void validate(const DelaySweepOptions& o) {
   if (o.delays_s.empty()) throw ConfigError("--delays: no delay given");
+  designer::check_design_choice(o.design);
   for (double d : o.delays_s)
     if (!(d >= 0.0) || !std::isfinite(d))
       throw ConfigError("--delays: " + format_number(d) + " s must be >= 0");

@@ -243,19 +243,8 @@ DesignStudy run_design_study(const DesignStudyOptions& o) {
   s.num_joints = robot.num_joints();
   s.weights = jd::load_design_weights(o.robot, s.num_joints);
   s.model = jd::augmented_model_for(robot, s.weights);
-  jd::DesignOptions options;
-  options.method = jd::parse_method(o.method, "--method");
-  options.h2_start = jd::parse_h2_start(o.h2_start, "--h2-start");
+  jd::DesignOptions options = jd::design_options_for(robot, o.design);
   options.lmi.accept_reduced_accuracy = o.accept_near_optimal;
-  options.design_delay = o.design_delay;
-  options.link_velocity = o.link_velocity;
-  if (o.with_estimator) {
-    const auto& sp = robot.sensors();
-    const plant::ButterworthDifferentiator bw(sp.velocity_filter_order,
-                                              sp.velocity_filter_cutoff_hz, s.model.period_s);
-    options.estimator_b = bw.b();
-    options.estimator_a = bw.a();
-  }
   s.design = jd::design_gains(s.model, s.structure, options);
   s.decentralized_gain = block_diagonal(s.design.K, s.num_joints);
   if (s.design.h2) {
@@ -275,8 +264,8 @@ DesignStudy run_design_study(const DesignStudyOptions& o) {
     s.solver_status = os.str();
     s.solve_ms = s.design.lqr_solve_ms;
   }
-  s.design_delay = o.design_delay;
-  s.with_estimator = o.with_estimator;
+  s.design_delay = o.design.delay_samples;
+  s.with_estimator = o.design.with_estimator;
   if (o.delay_margin) s.margins = delay_margins(robot, s.model, s.design.K);
   if (o.compare) {
     if (s.structure != jd::Structure::kDecentralized)

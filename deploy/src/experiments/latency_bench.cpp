@@ -123,6 +123,7 @@ RunOptions system_run(const LatencyBenchOptions& o, const QosChoice& q, int doma
       return {};
     };
   a.experiment = o.experiment;
+  a.design = o.design;
   a.duration_s = o.duration_s;
   a.out = o.out;
   a.no_plots = true;  // the run's response plots are not the point here; ours come below
@@ -229,6 +230,7 @@ void validate(const LatencyBenchOptions& o) {
   if (o.pingpong_count < 1)
     throw ConfigError("--pingpong-count " + std::to_string(o.pingpong_count) + " must be >= 1");
   qos_choice(o.transport, o.reliability);
+  designer::check_design_choice(o.design);  // before the ping-pong floor runs
 }
 
 json machine_json() {

@@ -43,7 +43,7 @@ LiveSwapResult run_live_swap(
     const LiveSwapOptions& o, std::int64_t start_ns,
     const std::function<void(const LiveSwapAttempt&, const LiveSwapResult&)>& on_attempt) {
   if (o.source.gains_file.empty() && o.source.weights_file.empty() && o.source.set.empty() &&
-      o.source.method == jd::Method::kLmi)
+      o.source.design.is_default())
     throw ConfigError(
         "give the new gains with --gains FILE, --weights FILE, --set KEY=VALUES or --method "
         "structured-h2");

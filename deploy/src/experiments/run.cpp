@@ -20,6 +20,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
+/// "LMI-LQR on CSDP" for the paper's design, else the choice ("structured-h2, ...").
+std::string design_text(const designer::DesignChoice& d) {
+  return d.is_default() ? std::string("LMI-LQR on CSDP") : d.describe();
+}
+
 bool ends_with(const std::string& s, const std::string& tail) {
   return s.size() > tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
 }
@@ -78,10 +83,8 @@ nlohmann::json run_summary(const RunOptions& o, const Experiment& exp,
   s["feedforward"] = o.launch.feedforward;
   s["ideal_sensors"] = o.launch.ideal_sensors;
   s["process_failures"] = process_failures;
-  s["gains_source"] = o.gains.empty() ? std::string(o.design_method == designer::Method::kLmi
-                                                        ? "designed for this run: LMI-LQR on CSDP"
-                                                        : "designed for this run: structured-H2")
-                                      : "the file " + o.gains;
+  s["gains_source"] =
+      o.gains.empty() ? "designed for this run: " + design_text(o.design) : "the file " + o.gains;
   if (!o.launch.nodes.profile.empty()) s["profile"] = o.launch.nodes.profile;
   if (!o.launch.nodes.qos_file.empty()) s["qos_file"] = o.launch.nodes.qos_file;
   if (!o.launch.nodes.qos_variant.empty()) s["qos_variant"] = o.launch.nodes.qos_variant;
@@ -126,11 +129,9 @@ RunOutcome run_experiment(const RunOptions& o, Interruption* interruption) {
   const fs::path gains_path = o.out / "gains.yaml";
   designer::write_gains_yaml(
       gains_path,
-      designer::gain_set_for(model, launch.robot, {o.gains, "", o.design_set, o.design_method}));
+      designer::gain_set_for(model, launch.robot, {o.gains, "", o.design_set, o.design}));
   if (o.gains.empty())
-    progress.line(std::string("designed decentralized gains (") +
-                  (o.design_method == designer::Method::kLmi ? "LMI-LQR on CSDP"
-                                                             : "structured-H2 from the LMI-LQR") +
+    progress.line("designed decentralized gains (" + design_text(o.design) +
                   "): " + gains_path.string());
 
   std::optional<Interruption> own;

@@ -54,7 +54,7 @@ std::string swap_source_text(const designer::GainSource& s, const std::string& r
   if (!s.gains_file.empty()) return s.gains_file;
   return (s.weights_file.empty() ? robot_path : s.weights_file) +
          (s.set.empty() ? "" : " with --set " + s.set) +
-         (s.method == designer::Method::kLmi ? "" : " by " + designer::to_string(s.method));
+         (s.design.is_default() ? "" : " by " + s.design.describe());
 }
 
 nlohmann::json swap_summary_json(const SwapSpec& sw, std::uint64_t tick, double period_s,

@@ -65,6 +65,11 @@ struct DesignOptions {
   std::vector<double> estimator_b, estimator_a;
 };
 
+/// Checks the combination of options a user gives: the delay in 0..200 samples, and the delay,
+/// the estimator and Kd = 0 only with structured-h2. Throws ConfigError naming the options
+/// (--design-delay, --design-with-estimator, --no-link-velocity) and the value.
+void check_design_options(const DesignOptions& options);
+
 /// A finished design with its analysis.
 struct Design {
   Method method = Method::kLmi;
@@ -98,9 +103,12 @@ Design design_gains(const AugmentedModel& model, Structure structure, LmiOptions
 
 /// The same with a method: kLmi as above; kStructuredH2 (decentralized structure only, else
 /// ConfigError) starts from the LMI gain, or, where the LMI fails (infeasible, solver failure) or
-/// options.h2_start says so, from the per-joint LQR gains (per_joint_lqr), and minimizes the true
-/// H2 cost over the block-diagonal gains (structured_h2_problem). Throws InfeasibleError when
-/// neither start is inside the δ-disc.
+/// options.h2_start says so, from the per-joint LQR gains (per_joint_lqr) — and where those leave
+/// the δ-disc, from the cheapest other block-diagonal start inside it (a prescribed degree of
+/// stability, the block-diagonal part of the LQR, low-gain integral action; designer/README.md)
+/// — and minimizes the true H2 cost over the block-diagonal gains (structured_h2_problem). Throws
+/// InfeasibleError, listing every start and its spectral radius, when none is inside the δ-disc
+/// and stabilize_structured() cannot bring one inside.
 Design design_gains(const AugmentedModel& model, Structure structure, const DesignOptions& options);
 
 /// The H2 problem of a decentralized gain on `model`: C = I, W = βI, the mask of eq. (9)
@@ -116,9 +124,12 @@ H2Problem structured_h2_problem(const AugmentedModel& model, bool link_velocity,
                                 const std::vector<double>& b, const std::vector<double>& a);
 
 /// The block-diagonal gain of the n single-joint LQRs: joint i's DARE on its own 5×5 block of A,
-/// its 5×1 block of B and its blocks of Q and R (the coupling ignored). Throws InfeasibleError if
-/// a joint's own block is not stabilizable.
-Eigen::MatrixXd per_joint_lqr(const AugmentedModel& model);
+/// its 5×1 block of B and its blocks of Q and R (the coupling ignored). With radius < 1 each
+/// joint's DARE is that of (A_ii/radius, B_ii/radius): its own closed loop then has every root
+/// inside the disc of that radius (a prescribed degree of stability, a margin against the
+/// coupling the single-joint designs ignore). Throws InfeasibleError if a joint's own block is
+/// not stabilizable, ConfigError unless 0 < radius <= 1.
+Eigen::MatrixXd per_joint_lqr(const AugmentedModel& model, double radius = 1.0);
 
 /// The augmented model of a robot at its home posture: plant::linearize_at_home at the robot's
 /// sample period, then augment() with `weights`.

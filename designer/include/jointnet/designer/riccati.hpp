@@ -36,6 +36,14 @@ struct LyapunovPair {
 LyapunovPair solve_closed_loop_gramians(const Eigen::MatrixXd& A_cl, const Eigen::MatrixXd& W_c,
                                         const Eigen::MatrixXd& W_o, double tol = 1e-8);
 
+/// The same, but a closed loop whose spectral radius is not below `radius_limit` (≤ 1) is not an
+/// error: the Schur form (the one factorization both solves need) is computed first and, with
+/// ρ(A_cl) ≥ radius_limit, the result has only spectral_radius set (P and L empty) and nothing
+/// else is computed. Used by the structured-H2 line search, which refuses such trial gains.
+LyapunovPair closed_loop_gramians_within(const Eigen::MatrixXd& A_cl, const Eigen::MatrixXd& W_c,
+                                         const Eigen::MatrixXd& W_o, double radius_limit,
+                                         double tol = 1e-8);
+
 /// Result of the discrete algebraic Riccati equation
 ///   X = AᵀXA − AᵀXB (R + BᵀXB)⁻¹ BᵀXA + Q,   K = (R + BᵀXB)⁻¹ BᵀXA,   u = −K x.
 struct DareResult {

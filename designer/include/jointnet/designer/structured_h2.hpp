@@ -74,6 +74,9 @@ struct StructuredH2Options {
   /// > 0: also stop as soon as an iterate's closed-loop spectral radius is below this (the
   /// stages of stabilize_structured(); 0: off).
   double stop_below_radius = 0.0;
+  /// stabilize_structured(): the wall time of all its stages together (s); past it the
+  /// stabilization gives up with an InfeasibleError saying so.
+  double stabilize_time_limit_s = 20.0;
 };
 
 /// The optimum and how it was reached.
@@ -103,7 +106,8 @@ StructuredH2Result minimize_structured_h2(const H2Problem& problem, const Eigen:
 /// (which grows without bound as ρ approaches γ, so the optimum pulls the slow modes in) until
 /// ρ(A − BKC) < δ or the stage's own optimum; at most `max_stages` stages. Returns the gain and
 /// counts the stages and iterations in `stages`/`iterations`. Throws InfeasibleError with the
-/// last radius when the stages stop making progress.
+/// last radius when the stages stop making progress, after max_stages or after
+/// options.stabilize_time_limit_s.
 Eigen::MatrixXd stabilize_structured(const H2Problem& problem, Eigen::MatrixXd K0,
                                      const StructuredH2Options& options, int& stages,
                                      int& iterations, int max_stages = 40);

@@ -24,6 +24,7 @@
 #include "jointnet/deploy/analysis/stability.hpp"
 #include "jointnet/deploy/analysis/trace.hpp"
 #include "jointnet/designer/design.hpp"
+#include "jointnet/designer/gain_source.hpp"
 
 namespace jointnet::deploy {
 
@@ -43,8 +44,9 @@ struct DelaySweepOptions {
   bool ideal_sensors = false;
   int rt_priority = 0;        ///< SCHED_FIFO priority of the plant and the agents (0: off)
   std::optional<int> domain;  ///< nullopt: $JOINTNET_DOMAIN, else 100 + pid % 100
-  std::string gains;          ///< a gains file; empty: design (design_method) once for all runs
-  designer::Method design_method = designer::Method::kLmi;  ///< `--design-method`
+  std::string gains;          ///< a gains file; empty: design (`design`) once for all runs
+  /// `--design-method`, `--design-delay`, `--design-with-estimator`, `--no-link-velocity`.
+  designer::DesignChoice design;
   std::filesystem::path out = "jointnet-bench-delay";
   bool plots = true;
   bool quiet = false;

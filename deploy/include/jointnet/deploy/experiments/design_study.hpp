@@ -13,6 +13,7 @@
 
 #include "jointnet/designer/delay.hpp"
 #include "jointnet/designer/design.hpp"
+#include "jointnet/designer/gain_source.hpp"
 #include "jointnet/designer/gains_file.hpp"
 #include "jointnet/designer/weights.hpp"
 
@@ -24,14 +25,12 @@ struct DesignStudyOptions {
   std::string structure = "decentralized";  ///< decentralized | centralized-lmi | lqr
   bool accept_near_optimal = false;         ///< accept a verified CSDP "reduced accuracy" answer
   bool delay_margin = false;                ///< also compute the delay margins
-  std::string method = "lmi";               ///< lmi | structured-h2 (decentralized only)
-  std::string h2_start = "auto";            ///< structured-h2: auto | lmi | per-joint-lqr
+  /// --method (lmi | structured-h2, decentralized only), --h2-start, --design-delay,
+  /// --design-with-estimator, --no-link-velocity (the last three structured-h2 only).
+  designer::DesignChoice design;
   /// Also design and analyse, side by side, the LMI gain, the structured-H2 gain and the
   /// centralized LQR (delay margins included).
   bool compare = false;
-  int design_delay = 0;         ///< structured-h2: design for this command delay (samples)
-  bool with_estimator = false;  ///< structured-h2: the velocity estimator in the design model
-  bool link_velocity = true;    ///< false (--no-link-velocity): Kd = 0, structured-h2 only
 };
 
 /// One delay margin of the design.

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "jointnet/deploy/launcher/node_commands.hpp"
+#include "jointnet/designer/gain_source.hpp"
 #include "jointnet/node/realtime.hpp"
 
 namespace jointnet::deploy {
@@ -40,6 +41,8 @@ struct LatencyBenchOptions {
   std::string deploy_profile;
   NodeCommand node_command;
   std::string secure;  ///< --secure DIR: DDS-Security for every node and the ping-pong ("": off)
+  /// How the run's gains are designed (`--design-method` ...; the default: the paper's LMI).
+  designer::DesignChoice design;
 };
 
 /// The participant profile and loop QoS variant of a transport × reliability choice

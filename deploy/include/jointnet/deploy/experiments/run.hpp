@@ -17,6 +17,7 @@
 #include "jointnet/deploy/launcher/launcher.hpp"
 #include "jointnet/deploy/launcher/node_commands.hpp"
 #include "jointnet/designer/design.hpp"
+#include "jointnet/designer/gain_source.hpp"
 
 namespace jointnet::deploy {
 
@@ -27,8 +28,9 @@ struct RunOptions {
   /// and the impairment of the agents and of the plant. launch.quiet is set from `quiet`.
   LaunchOptions launch;
   std::string experiment = "paper";  ///< paper | step | sine | a custom experiment .yaml
-  std::string gains;  ///< a gains file; empty: design (design_method) before any DDS thread
-  designer::Method design_method = designer::Method::kLmi;  ///< `--design-method`
+  std::string gains;  ///< a gains file; empty: design (`design`) before any DDS thread
+  /// `--design-method`, `--design-delay`, `--design-with-estimator`, `--no-link-velocity`.
+  designer::DesignChoice design;
   std::string design_set;  ///< `--design-set`: weight overrides of the design (gain_source.hpp)
   std::filesystem::path out = "jointnet-run";
   double duration_s = 0.0;  ///< length of each phase of a built-in experiment (0: default)
