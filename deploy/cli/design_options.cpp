@@ -21,8 +21,8 @@ std::vector<CLI::Option*> add_design_options(CLI::App& cmd, designer::DesignChoi
       [&choice](const std::string& s) {
         choice.h2_start = designer::parse_h2_start(s, "--h2-start");
       },
-      "structured-h2 start: auto (the LMI up to 8 joints, else the per-joint LQR; the default) "
-      "| lmi | per-joint-lqr"));
+      "structured-h2 start: auto (the LMI up to 8 joints, else the per-joint LQR or, where it is "
+      "unstable, another block-diagonal start; the default) | lmi | per-joint-lqr"));
   added.push_back(cmd.add_option_function<int>(
       "--design-delay",
       [&choice](int d) {
