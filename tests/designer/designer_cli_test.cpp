@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -201,16 +202,17 @@ TEST(DesignerCli, BadMethodValuesAreClearErrors) {
 // motor-position integrator leaves about 21 mrad on joints 1-2 — with no more overshoot on any
 // joint than the paper's default run beside it (LMI, motor-position integrator). The
 // structured-H2 gains reach 1 mrad too (a step of every joint at once, 8 s: with 5 s one joint
-// was still 1.6 mrad off). Real processes over DDS, domain 52.
+// was still 1.6 mrad off). Real processes over DDS, domains 52, 54 and 55.
 TEST(DesignerCli, LinkIntegratorReachesOneMilliradianInLockstep) {
   const fs::path dir = fs::path(JOINTNET_BINARY_DIR) / "designer_cli_link";
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const auto run_joints = [&](const std::string& name, const std::string& args, bool must_pass) {
+  const auto run_joints = [&](const std::string& name, int domain, const std::string& args,
+                              bool must_pass) {
     const fs::path out = dir / name;
-    const int rc = run_any(
-        "run --mode lockstep --no-plots --quiet --domain 52 " + args + " --out " + out.string(),
-        dir / (name + ".txt"));
+    const int rc = run_any("run --mode lockstep --no-plots --quiet --domain " +
+                               std::to_string(domain) + " " + args + " --out " + out.string(),
+                           dir / (name + ".txt"));
     if (must_pass) {
       EXPECT_EQ(rc, 0) << read_text(dir / (name + ".txt"));
     }
@@ -221,8 +223,18 @@ TEST(DesignerCli, LinkIntegratorReachesOneMilliradianInLockstep) {
     return read_json(out / "summary.json")["joints"];
   };
   const std::string link = " --design-set integrator_on=link_position";
-  const auto paper = run_joints("paper_default", "--experiment paper", false);
-  const auto paper_link = run_joints("paper_link", "--experiment paper" + link, true);
+  // The three lockstep runs are independent (own domains, own output folders) and each keeps
+  // about one core busy: they run at once, so the test takes about one paper run, not three.
+  auto paper_f =
+      std::async(std::launch::async, run_joints, "paper_default", 52, "--experiment paper", false);
+  auto paper_link_f = std::async(std::launch::async, run_joints, "paper_link", 54,
+                                 "--experiment paper" + link, true);
+  auto h2_f =
+      std::async(std::launch::async, run_joints, "h2_link", 55,
+                 "--experiment step --duration 8 --design-method structured-h2" + link, true);
+  const auto paper = paper_f.get();
+  const auto paper_link = paper_link_f.get();
+  const auto h2 = h2_f.get();
   ASSERT_EQ(paper.size(), 4u);
   ASSERT_EQ(paper_link.size(), 4u);
   for (std::size_t i = 0; i < 4; ++i) {
@@ -236,8 +248,6 @@ TEST(DesignerCli, LinkIntegratorReachesOneMilliradianInLockstep) {
   }
   // The paper's default really is off by the spring's gravity deflection on joints 1-2.
   EXPECT_GT(std::abs(paper[0]["step"]["steady_state_error_rad"].get<double>()), 10e-3);
-  const auto h2 = run_joints(
-      "h2_link", "--experiment step --duration 8 --design-method structured-h2" + link, true);
   ASSERT_EQ(h2.size(), 4u);
   for (const auto& j : h2) {
     SCOPED_TRACE("structured-h2 " + j.dump());

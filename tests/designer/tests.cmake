@@ -10,7 +10,7 @@ jointnet_unit_test(NAME swap_tick_estimate_test SOURCES ${_d}/swap_tick_estimate
 jointnet_unit_test(NAME designer_cli_test SOURCES ${_d}/designer_cli_test.cpp
                    LIBS jointnet::designer nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(designer_cli_test jointnet jointnet-agent jointnet-plant jointnet-designer)
-# DesignerCli.LinkIntegratorReachesOneMilliradianInLockstep: DDS domain 52;
+# DesignerCli.LinkIntegratorReachesOneMilliradianInLockstep: DDS domains 52, 54, 55;
 # DesignerCli.RunDesignsWithTheOptionsOfDesign: domain 53.
 jointnet_unit_test(NAME swap_coordinator_test SOURCES ${_d}/swap_coordinator_test.cpp
                    LIBS jointnet::swap)
