@@ -52,6 +52,8 @@ void add_bench_command(CLI::App& app, ExitCode& exit_code) {
   latency->add_option("--pingpong-count", o->pingpong_count, "measured ping-pong round trips")
       ->check(CLI::Range(10, 10000000))
       ->capture_default_str();
+  latency->add_option("--integrator", o->integrator,
+                      "the plant's integrator: cvode (the default) | arkode-erk");
   latency->add_option("--slow-agent", o->slow_agent,
                       "test hook JOINT:US: that agent busy-waits US microseconds per tick");
   latency

@@ -135,13 +135,17 @@ TEST_F(BenchLatency, ASlowedAgentShowsUpAsItsHopLatencyAndAsMissedTicks) {
 // (phases/1_step.plant.json), the run's summary.json and latency.json give the same figures for
 // the same trace, to the last bit (each is computed from the same samples in the same order, and
 // the trace round-trips bit for bit through its CSV).
+// The run uses `--integrator arkode-erk`: it reaches the plant (its summary names it) and
+// latency.json says which integrator ran.
 TEST_F(BenchLatency, PlantSummaryRunSummaryAndLatencyJsonAgreeOnTheLoopLatency) {
   const auto out = fresh_dir("agree");
   const auto r =
       run("bench latency --duration 3 --domain 214 --pingpong-count 200 --no-plots "
-          "--quiet --out " +
+          "--integrator arkode-erk --quiet --out " +
           out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(read_json(out / "latency.json")["integrator"], "arkode-erk");
+  EXPECT_EQ(read_json(out / "phases" / "1_step.plant.json")["integrator"]["name"], "arkode-erk");
   const auto latency = read_json(out / "latency.json")["analysis"]["all_joints"]["loop_us"];
   const auto summary = read_json(out / "summary.json")["latency_us"];
   const auto plant = read_json(out / "phases" / "1_step.plant.json")["latency_us"];
@@ -166,7 +170,7 @@ TEST_F(BenchLatency, BadOptionsAreRejectedWithTheOptionAndValue) {
        {Case{"--transport tcp", "--transport"}, Case{"--reliability sometimes", "--reliability"},
         Case{"--duration -1", "--duration -1"}, Case{"--duration 0", "--duration 0"},
         Case{"--cpus 0-x", "--cpus '0-x'"}, Case{"--rt-priority 100", "--rt-priority 100"},
-        Case{"--slow-agent 9", "--slow-agent '9'"}}) {
+        Case{"--slow-agent 9", "--slow-agent '9'"}, Case{"--integrator euler", "euler"}}) {
     SCOPED_TRACE(c.args);
     const auto r =
         run(std::string("bench latency --domain 214 --out ") + out.string() + " " + c.args);

@@ -22,6 +22,7 @@
 #include "jointnet/error.hpp"
 #include "jointnet/paths.hpp"
 #include "jointnet/plant/robot_model.hpp"
+#include "jointnet/plant/simulator.hpp"
 #include "jointnet/text.hpp"
 
 namespace jointnet::deploy {
@@ -117,6 +118,8 @@ RunOptions system_run(const LatencyBenchOptions& o, const QosChoice& q, int doma
   a.launch.nodes.realtime = o.realtime;
   a.launch.node_command = o.node_command;
   a.launch.nodes.secure = o.secure;
+  if (!o.integrator.empty())
+    a.launch.plant_args.insert(a.launch.plant_args.end(), {"--integrator", o.integrator});
   if (slow)
     a.launch.agent_args_for = [s = *slow](int joint) -> std::vector<std::string> {
       if (joint == s.first) return {"--test-delay-us", std::to_string(s.second)};
@@ -146,6 +149,7 @@ json options_json(const LatencyBenchOptions& o, const QosChoice& q, int domain,
   r["transport"] = o.transport;
   r["reliability"] = o.reliability;
   r["profile"] = q.profile;
+  r["integrator"] = o.integrator.empty() ? "cvode" : o.integrator;
   r["qos_variant"] = q.variant;
   r["secure"] = !o.secure.empty();
   r["duration_s"] = o.duration_s;
@@ -230,6 +234,7 @@ void validate(const LatencyBenchOptions& o) {
   if (o.pingpong_count < 1)
     throw ConfigError("--pingpong-count " + std::to_string(o.pingpong_count) + " must be >= 1");
   qos_choice(o.transport, o.reliability);
+  if (!o.integrator.empty()) plant::integrator_from_name(o.integrator, "--integrator");
   designer::check_design_choice(o.design);  // before the ping-pong floor runs
 }
 

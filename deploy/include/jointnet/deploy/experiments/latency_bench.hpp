@@ -32,6 +32,8 @@ struct LatencyBenchOptions {
   node::RealtimeOptions realtime;  ///< plant, agents and ping-pong
   int pingpong_count = 5000;       ///< measured round trips
   std::string experiment = "step";
+  std::string
+      integrator;  ///< the plant's --integrator (cvode | arkode-erk; "": the plant's default)
   std::string slow_agent;  ///< "J:US": test hook, agent J busy-waits US µs per tick
   bool no_plots = false;
   bool quiet = false;
