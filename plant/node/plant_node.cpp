@@ -7,10 +7,12 @@
 
 #include <time.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -58,31 +60,30 @@ class PlantNode {
         n_(model_.num_joints()),
         sched_(scheduler_options(o, model_)),
         session_(new_session_id()),
-        participant_(o.node.participant("jointnet-plant")),
-        states_(participant_, n_),
-        commands_(participant_, n_, &wake, dds::CommandTopic::kReaderProfile, 64),
-        status_(participant_, n_, &wake, dds::StatusTopic::kReaderProfile, 16),
         board_(n_),
         stepper_(model_, PlantOptions{o.ideal_sensors, {.integrator = o.integrator}, {}}),
         sample_(stepper_),
         u_(Eigen::VectorXd::Zero(n_)),
         trace_(n_, stepper_.period_s(), static_cast<std::size_t>(sched_.options().ticks),
                o.mode == PlantMode::kRealtime),
-        mailbox_(n_, session_, o.mode == PlantMode::kRealtime) {
-    if (o.status_period_ms > 0) status_pub_.emplace(participant_, mailbox_, o.status_period_ms);
+        mailbox_(n_, session_, o.mode == PlantMode::kRealtime),
+        dds_(std::make_unique<Shell>(o, n_, wake, mailbox_)),
+        health_base_(static_cast<std::size_t>(n_)),
+        last_turn_ns_(dds::monotonic_ns()) {
+    const dds::Participant& participant = dds_->participant;
     log_.info(
         "started: robot %s (%d joints, T = %g s), mode %s, %llu ticks, session %llu, domain %d, "
         "profile %s, QoS %s; watchdog %d ms, safe law %s",
         model_.name().c_str(), n_, stepper_.period_s(), to_string(o.mode),
         static_cast<unsigned long long>(sched_.options().ticks),
-        static_cast<unsigned long long>(session_), participant_.domain(),
-        participant_.profile().c_str(), participant_.qos_file().string().c_str(), o.watchdog_ms,
+        static_cast<unsigned long long>(session_), participant.domain(),
+        participant.profile().c_str(), participant.qos_file().string().c_str(), o.watchdog_ms,
         describe(o.safe_law).c_str());
     if (o.node.impairment.active())
       log_.info("impairment %s (seed %llu) on %s%s", dds::describe(o.node.impairment).c_str(),
                 static_cast<unsigned long long>(o.node.impairment.seed),
-                commands_.at(1).impaired() ? "the command readers" : "no command reader",
-                status_.at(1).impaired() ? " and the status readers" : "");
+                dds_->commands.at(1).impaired() ? "the command readers" : "no command reader",
+                dds_->status.at(1).impaired() ? " and the status readers" : "");
   }
 
   int run(const node::ShutdownSignal& shutdown) {
@@ -97,6 +98,66 @@ class PlantNode {
   }
 
  private:
+  /// The node's DDS side: re-created whole after a freeze (rebuild_if_frozen); the model, the
+  /// scheduler, the integrator, the trace and the session outlive it.
+  struct Shell {
+    Shell(const PlantNodeOptions& o, int n, dds::Notifier& wake, const StatusMailbox& mailbox)
+        : participant(o.node.participant("jointnet-plant")),
+          states(participant, n),
+          commands(participant, n, &wake, dds::CommandTopic::kReaderProfile, 64),
+          status(participant, n, &wake, dds::StatusTopic::kReaderProfile, 16) {
+      if (o.status_period_ms > 0) status_pub.emplace(participant, mailbox, o.status_period_ms);
+    }
+    dds::Participant participant;
+    dds::JointWriters<dds::StateTopic> states;      // one per joint: jointnet/j<i>/state
+    dds::JointReaders<dds::CommandTopic> commands;  // jointnet/j<i>/command
+    dds::JointReaders<dds::StatusTopic> status;     // jointnet/j<i>/status
+    std::optional<StatusPublisher> status_pub;      // jointnet/plant/status, its own thread
+  };
+
+  /// A process stopped (SIGSTOP, a debugger, a paused container or VM, a starved scheduler) for
+  /// longer than its participant lease was dropped by its peers, while it, on waking, reads their
+  /// queued announcements and keeps them; Fast DDS 2.9 then never exchanges the endpoints again
+  /// (eProsima/Fast-DDS#155, #457: the agents would never hear this plant again). The agent's
+  /// shell does the same (agents/node/agent_node.cpp). A new participant is a new peer to
+  /// everyone: it is matched afresh. The session, the tick count and the physics go on; the
+  /// drives, in their safe law by then, are taken over by the agents at their applied voltage.
+  /// Called at every realtime tick's start and every turn of the wait for the agents (both turn
+  /// at least every 20 ms); not real-time code when it rebuilds (a frozen tick is late anyway).
+  /// Not in lockstep: there the old participant's states of the tick in progress would be lost
+  /// with it and the tick's timeout counts the freeze, so a rebuild alone does not resume the
+  /// run. Returns true if it re-created the participant.
+  bool rebuild_if_frozen() {
+    const std::int64_t now = dds::monotonic_ns();
+    const std::int64_t lease_ns = dds_->participant.lease_ns();
+    const std::int64_t gap = now - last_turn_ns_;
+    last_turn_ns_ = now;
+    if (lease_ns <= 0 || gap <= lease_ns) return false;
+    log_.warn(
+        "this process was frozen for %lld ms, longer than its participant lease (%lld ms): its "
+        "peers have dropped it; re-creating its DDS participant so that they match it again",
+        static_cast<long long>(gap / 1'000'000), static_cast<long long>(lease_ns / 1'000'000));
+    for (int j = 1; j <= n_; ++j) {  // the counts run on across shells
+      const dds::ReaderHealth h = dds_->commands.health(static_cast<std::uint16_t>(j));
+      dds::ReaderHealth& base = health_base_[static_cast<std::size_t>(j - 1)];
+      base.deadline_misses += h.deadline_misses;
+      base.writers_lost += h.writers_lost;
+    }
+    if (dds_->status_pub) {
+      dds_->status_pub->finish();
+      const auto& w = dds_->status_pub->write_ns();
+      status_write_ns_.insert(status_write_ns_.end(), w.begin(), w.end());
+    }
+    dds_.reset();  // the old participant leaves first (its peers drop what they still hold)
+    dds_ = std::make_unique<Shell>(o_, n_, wake_, mailbox_);
+    ++rebuilds_;
+    log_.info("DDS participant re-created (%llu so far) at tick %llu; waiting for the agents",
+              static_cast<unsigned long long>(rebuilds_),
+              static_cast<unsigned long long>(sched_.next_tick()));
+    last_turn_ns_ = dds::monotonic_ns();
+    return true;
+  }
+
   /// Waits until n state readers and n command writers are matched (and, with --require-gains,
   /// every joint's AgentStatus reports active gains).
   int wait_for_agents(const node::ShutdownSignal& shutdown) {
@@ -105,13 +166,15 @@ class PlantNode {
     std::uint16_t topic_joint = 0;
     for (;;) {
       const std::uint64_t seen = wake_.generation();
-      while (status_.take(s, &topic_joint)) board_.update(s.value, topic_joint);
+      rebuild_if_frozen();
+      Shell& d = *dds_;
+      while (d.status.take(s, &topic_joint)) board_.update(s.value, topic_joint);
       const bool gains_ok = !o_.require_gains || board_.all(has_gains);
-      if (states_.joints_matched() >= n_ && commands_.joints_matched() >= n_ && gains_ok) {
+      if (d.states.joints_matched() >= n_ && d.commands.joints_matched() >= n_ && gains_ok) {
         log_.info(
             "every joint's state topic has a reader and its command topic a writer (%d state "
             "readers, %d command writers)%s; running",
-            states_.matched(), commands_.matched(),
+            d.states.matched(), d.commands.matched(),
             o_.require_gains ? ", every joint has active gains" : "");
         return kExitOk;
       }
@@ -121,9 +184,9 @@ class PlantNode {
         log_.error(
             "after %d ms only %d of %d state readers and %d of %d command writers are matched%s%s "
             "(are the %d jointnet-agent processes running on domain %d?)",
-            o_.discovery_timeout_ms, states_.joints_matched(), n_, commands_.joints_matched(), n_,
+            o_.discovery_timeout_ms, d.states.joints_matched(), n_, d.commands.joints_matched(), n_,
             gains_ok ? "" : "; no active gains reported by joints ",
-            gains_ok ? "" : no_gains.c_str(), n_, participant_.domain());
+            gains_ok ? "" : no_gains.c_str(), n_, d.participant.domain());
         return kExitDiscovery;
       }
       // Matching is not signalled on `wake_`: poll it, bounded by the deadline.
@@ -152,7 +215,7 @@ class PlantNode {
       s.u_applied = sched_.applied_u()[iz];
       s.drive = sched_.drive()[iz];
       s.publish_ns = dds::monotonic_ns();
-      if (!states_.write(s))
+      if (!dds_->states.write(s))
         log_.warn_every(refused_state_, s.publish_ns,
                         "DDS refused the state of joint %d, tick %llu", i + 1,
                         static_cast<unsigned long long>(k));
@@ -226,7 +289,7 @@ class PlantNode {
     std::uint16_t topic_joint = 0;
     for (;;) {
       const std::uint64_t seen = wake_.generation();
-      while (commands_.take(c, &topic_joint))
+      while (dds_->commands.take(c, &topic_joint))
         if (!act(sched_.on_command(c.value, topic_joint, c.receive_ns), c, topic_joint))
           return false;
       state = sched_.poll(dds::monotonic_ns());
@@ -239,9 +302,11 @@ class PlantNode {
   /// writers) to the scheduler, and the status to the mailbox (atomic loads and stores only).
   void after_tick() noexcept {
     for (int j = 1; j <= n_; ++j) {
-      const dds::ReaderHealth h = commands_.health(static_cast<std::uint16_t>(j));
-      sched_.on_command_health(static_cast<std::uint16_t>(j), h.deadline_misses,
-                               h.last_deadline_miss_ns, h.writers_lost, h.last_writer_lost_ns);
+      const dds::ReaderHealth h = dds_->commands.health(static_cast<std::uint16_t>(j));
+      const dds::ReaderHealth& base = health_base_[static_cast<std::size_t>(j - 1)];
+      sched_.on_command_health(static_cast<std::uint16_t>(j),
+                               base.deadline_misses + h.deadline_misses, h.last_deadline_miss_ns,
+                               base.writers_lost + h.writers_lost, h.last_writer_lost_ns);
     }
     mailbox_.post(sched_, true);
   }
@@ -283,6 +348,7 @@ class PlantNode {
     while (!sched_.done()) {
       const std::uint64_t next = sched_.next_tick();
       sleep_until_ns(sched_.tick_start_ns(next));
+      rebuild_if_frozen();
       const std::int64_t woke = dds::monotonic_ns();
       const std::uint64_t k = sched_.begin_tick(woke);
       trace_.record_tick_timing(k, sched_.tick_start_ns(k), woke);
@@ -309,7 +375,11 @@ class PlantNode {
       log_.warn("interrupted by signal after %llu ticks",
                 static_cast<unsigned long long>(sched_.counters().ticks_done));
     mailbox_.post(sched_, false);
-    if (status_pub_) status_pub_->finish();
+    if (dds_->status_pub) {
+      dds_->status_pub->finish();
+      const auto& w = dds_->status_pub->write_ns();
+      status_write_ns_.insert(status_write_ns_.end(), w.begin(), w.end());
+    }
     PlantRunInfo info = run_info(rc);
     if (!o_.trace.empty()) {
       try {
@@ -329,14 +399,15 @@ class PlantNode {
     r.wall_s = wall_s_;
     r.period_s = stepper_.period_s();
     r.session_id = session_;
+    r.participant_rebuilds = rebuilds_;
     r.watchdog_ms = o_.watchdog_ms;
     r.safe_law = o_.safe_law;
-    r.qos_profile = participant_.profile();
-    r.qos_variant = participant_.qos_variant();
+    r.qos_profile = dds_->participant.profile();
+    r.qos_variant = dds_->participant.qos_variant();
     r.realtime = rt_.items;
-    if (status_pub_) r.status_write_ns = status_pub_->write_ns();
-    if (o_.node.impairment.active())
-      r.impairment = command_impairment(o_.node.impairment, commands_);
+    r.status_write_ns = status_write_ns_;
+    if (o_.node.impairment.active())  // (of the last participant, after a rebuild)
+      r.impairment = command_impairment(o_.node.impairment, dds_->commands);
     const auto s = stepper_.simulator().stats();
     r.integrator = plant::integrator_name(o_.integrator);
     r.integrator_steps = s.steps;
@@ -353,17 +424,17 @@ class PlantNode {
   int n_;
   TickScheduler sched_;
   std::uint64_t session_;
-  dds::Participant participant_;
-  dds::JointWriters<dds::StateTopic> states_;      // one per joint: jointnet/j<i>/state
-  dds::JointReaders<dds::CommandTopic> commands_;  // jointnet/j<i>/command
-  dds::JointReaders<dds::StatusTopic> status_;     // jointnet/j<i>/status
-  dds::StatusBoard board_;                         // the latest AgentStatus per joint
+  dds::StatusBoard board_;  // the latest AgentStatus per joint
   PlantStepper stepper_;
   SampleIntegrator sample_;  // realtime: splits each sample at the command arrivals
   Eigen::VectorXd u_;        // lockstep: the voltages held over the sample
   TraceRecorder trace_;
-  StatusMailbox mailbox_;                      // loop thread -> status thread, lock-free
-  std::optional<StatusPublisher> status_pub_;  // jointnet/plant/status, its own thread
+  StatusMailbox mailbox_;  // loop thread -> status thread, lock-free
+  std::unique_ptr<Shell> dds_;
+  std::vector<dds::ReaderHealth> health_base_;  // per joint: the shells before this one
+  std::vector<std::int64_t> status_write_ns_;   // of the status publishers that finished
+  std::int64_t last_turn_ns_;                   // the loop's last turn (rebuild_if_frozen)
+  std::uint64_t rebuilds_ = 0;
   node::RateLimit refused_, refused_state_, went_safe_, resumed_;  // periodic-path warnings
   double wall_s_ = 0.0;
 };

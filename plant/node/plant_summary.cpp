@@ -95,6 +95,7 @@ nlohmann::json plant_summary(const PlantRunInfo& run, const TickScheduler& s,
   j["mode"] = to_string(s.mode());
   j["exit_code"] = run.exit_code;
   j["session_id"] = run.session_id;
+  j["participant_rebuilds"] = run.participant_rebuilds;
   j["joints"] = s.joints();
   j["ticks"] = c.ticks_done;
   j["ticks_planned"] = s.options().ticks;

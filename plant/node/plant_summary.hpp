@@ -41,15 +41,16 @@ struct PlantRunInfo {
   std::optional<CommandImpairment> impairment;  ///< set when the shim was active
   std::string integrator = "cvode";             ///< the integrator's name (--integrator)
   long integrator_steps = 0, integrator_rhs_evals = 0,
-       integrator_reinits = 0;  ///< its work counters (CVODE's or ARKODE's)
-  std::string trace_path;       ///< the trace CSV written ("" = none)
+       integrator_reinits = 0;             ///< its work counters (CVODE's or ARKODE's)
+  std::string trace_path;                  ///< the trace CSV written ("" = none)
+  std::uint64_t participant_rebuilds = 0;  ///< DDS participants re-created after a freeze
 };
 
-/// The summary: mode, exit_code, session_id, joints, ticks (done), ticks_planned, wall_s,
-/// realtime_factor, stale_commands, foreign_commands, bad_value_commands, qos {profile, variant},
-/// realtime [...], impairment {...}, physics_per_tick_us and measure_publish_per_tick_us,
-/// status_write_us (when PlantStatus was published) and drives {watchdog_ms, safe_law,
-/// per_joint [{joint, final, watchdog_trips, safe_ticks, refused_commands,
+/// The summary: mode, exit_code, session_id, participant_rebuilds, joints, ticks (done),
+/// ticks_planned, wall_s, realtime_factor, stale_commands, foreign_commands, bad_value_commands,
+/// qos {profile, variant}, realtime [...], impairment {...}, physics_per_tick_us and
+/// measure_publish_per_tick_us, status_write_us (when PlantStatus was published) and drives
+/// {watchdog_ms, safe_law, per_joint [{joint, final, watchdog_trips, safe_ticks, refused_commands,
 /// command_deadline_misses, command_writers_lost}], events [{kind, joint, tick, t_s,
 /// since_last_command_ms, u_v}], events_dropped}; lockstep adds tick_wall_us; realtime
 /// adds missed_commands (+ _per_joint), late_commands_applied, safe_held_commands,

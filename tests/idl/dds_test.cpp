@@ -2,12 +2,14 @@
 // parses it. Each test that creates participants uses its own domain id.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <memory>
 #include <regex>
 #include <sstream>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -390,6 +392,57 @@ TEST_F(DdsTest, JointReadersTakeEveryJointAndNameTheTopic) {
   EXPECT_EQ(by_topic.at(3).u, -2.0);
   EXPECT_FALSE(r.take(got));
   EXPECT_THROW(JointReaders<CommandTopic>(sub, 0), jointnet::ConfigError);
+}
+
+// A sample with another joint id on a joint's topic is a DDS instance of its own; Fast DDS then
+// reports that instance's 5 ms deadline as missed every period for as long as the reader lives
+// (the fuzz test's hostile peer made every agent and the plant see ~200 misses a second, each a
+// wake-up and a status). Only the own joint's instance counts (domain 38).
+TEST_F(DdsTest, AForgedJointIdOnAJointsTopicIsDeliveredButCountsNoDeadlineMiss) {
+  Participant pub({"jointnet-test-agent", 38, "", kDefaultParticipantProfile});
+  Participant sub({"jointnet-test-plant", 38, "", kDefaultParticipantProfile});
+  Notifier wake;
+  Reader<CommandTopic> r(sub, JointTopic{1}, &wake);
+  Writer<CommandTopic> w(pub, JointTopic{1});
+  ASSERT_TRUE(w.wait_for_matched(1, 10s));
+  ASSERT_TRUE(r.wait_for_matched(1, 10s));
+  CommandSample c;
+  c.joint_id = 1;
+  Received<CommandSample> got;
+  std::uint64_t forged_taken = 0;
+  // 400 ms of the joint's commands every 1 ms, one forged joint id 9 after 50 ms. Real misses
+  // come from gaps of the writing loop itself (a loaded machine): bounded by them.
+  std::int64_t real_bound = 0, last = monotonic_ns();
+  for (int k = 0; k < 400; ++k) {
+    c.tick = static_cast<std::uint64_t>(k);
+    c.joint_id = k == 50 ? 9 : 1;
+    ASSERT_TRUE(w.write(c));
+    const std::int64_t now = monotonic_ns();
+    real_bound += (now - last) / 5'000'000;
+    last = now;
+    while (r.take(got)) forged_taken += got.value.joint_id == 9 ? 1 : 0;
+    std::this_thread::sleep_for(1ms);
+  }
+  while (r.take(got)) forged_taken += got.value.joint_id == 9 ? 1 : 0;
+  const std::uint64_t misses = r.health().deadline_misses;
+  std::printf(
+      "[ forged instance ] deadline misses %llu while the joint wrote every 1 ms (gaps "
+      "allow %lld); the forged instance was silent 350 ms (70 periods)\n",
+      static_cast<unsigned long long>(misses), static_cast<long long>(real_bound));
+  EXPECT_EQ(forged_taken, 1u);  // delivered: the node refuses and counts it
+  // (+10: delivery itself may stall on a loaded machine; the forged instance alone made >= 70.)
+  EXPECT_LE(misses, static_cast<std::uint64_t>(real_bound) + 10);
+  // Positive control: the joint's own writer now silent: its misses are counted (one per 5 ms).
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto deadline = t0 + 5s;
+  while (r.health().deadline_misses < misses + 5 && std::chrono::steady_clock::now() < deadline)
+    wake.wait_until(wake.generation(), std::chrono::steady_clock::now() + 10ms);
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("[ own instance ] %llu deadline misses after %.0f ms of silence\n",
+              static_cast<unsigned long long>(r.health().deadline_misses - misses), ms);
+  EXPECT_GE(r.health().deadline_misses, misses + 5);
+  EXPECT_GT(r.health().last_deadline_miss_ns, 0);
 }
 
 TEST_F(DdsTest, GainsAreTransientLocalForLateReaders) {

@@ -83,6 +83,12 @@ class Fuzzer {
 
   Sent sent;
   std::uint64_t rounds() const { return sent["rounds"]; }
+  /// The agents' state deadline misses in their last real statuses, summed.
+  std::uint64_t state_deadline_misses() const {
+    std::uint64_t n = 0;
+    for (const auto& [joint, st] : real_status_) n += st.state_deadline_misses;
+    return n;
+  }
   /// The last DesignerStatus seen and whether there was one.
   dds::DesignerStatusSample designer;
   bool designer_seen = false;
@@ -303,19 +309,33 @@ void expect_counted(const char* what, std::uint64_t got, std::uint64_t sent) {
 // The fuzzer's swap requests have no reply reader: the designer used to wait 500 ms for one per
 // request (every 200 ms a new one), so it spent the run blocked, took few statuses and requests
 // and sometimes had to be SIGKILLed at stop. Its replies now wait off its thread (the flood test
-// below). DISABLED (session 5, NOTES.md): 10 of 10 runs at load 7-9 passed every fuzz assertion
-// (every kind refused and counted, designer statuses_refused ~108 of ~112, no node died or was
-// killed) but failed the run's own control checks (voltage limit, settled): under the fuzzer the
-// loop p50 was 1-35 ms, while 2 of 2 runs of the same command without the fuzzer passed (p50
-// 0.5-0.7 ms). Cause not found. Run with --gtest_also_run_disabled_tests.
-TEST(Fuzz, DISABLED_HostileSamplesOnEveryTopicAreRefusedAndCountedAndTheRunPassesItsChecks) {
+// below). The rate is that of a misbehaving peer on a real network, not a flood: per 20 ms one
+// sample on each joint's state and command topics (400 samples/s), per 100 ms gains, references,
+// statuses and a commit, per 200 ms two swap requests; the fuzzer's process took 2.4-4 % of one
+// core (session 6, measured), so it takes no core from the loop.
+// Disabled in session 5 for failed control checks; session 6 measured two causes:
+// - The run was 3 s: a 2 s hold and a 1 s step, judged `settled` on its last 0.1 s, while joint
+//   2 settles in 0.90 s: a coin flip with or without the fuzzer (4 of 9 runs without it failed,
+//   and one under SCHED_FIFO with 10 missed commands). Now 4 s: a 2 s step, joint 2 settled 1 s
+//   before its last 0.2 s are judged.
+// - The product: a forged joint id on a joint's topic is a DDS instance of its own, which Fast DDS
+//   reported as missing its 5 ms deadline for the rest of the run: ~2300 extra misses in each
+//   agent's and the plant's readers per 3 s run, each a wake-up and a status (the designer woke
+//   739 times a second instead of 106). dds::Reader now counts only the own joint's instance
+//   (21-460 misses per run left, all real, from the machine's load); loop p50 under the fuzzer,
+//   median of 5 interleaved runs at load 3-6: 1031 us before, 375 us after, 490 us without the
+//   fuzzer (bench/RESULTS.md).
+// The loop runs without real-time priority (as every integration test): at load 3-9 it missed
+// 1-74 % of its 16000 commands' samples and passed its checks (10 of 10 consecutive runs at load
+// 2.7-3.9, 6 of 6 at 5.3-9.3).
+TEST(Fuzz, HostileSamplesOnEveryTopicAreRefusedAndCountedAndTheRunPassesItsChecks) {
   const fs::path out = cli_test::fresh_dir("jointnet_fuzz_it", "run");
   std::atomic<bool> stop{false};
   Fuzzer fuzzer;
   std::thread hostile([&] { fuzzer.run(stop); });
   const auto r = cli_test::run_command(
       std::string(JOINTNET_EXE) +
-      " run --mode realtime --experiment step --duration 3 --no-plots --domain 35 --out " +
+      " run --mode realtime --experiment step --duration 4 --no-plots --domain 35 --out " +
       out.string());
   stop = true;
   hostile.join();
@@ -355,6 +375,14 @@ TEST(Fuzz, DISABLED_HostileSamplesOnEveryTopicAreRefusedAndCountedAndTheRunPasse
 
   // The plant refused the commands (its JSON summary of the phase).
   const auto plant = cli_test::read_json(out / "phases" / "1_step.plant.json");
+  std::uint64_t command_misses = 0;
+  for (const auto& j : plant["drives"]["per_joint"])
+    command_misses += j["command_deadline_misses"].get<std::uint64_t>();
+  std::cout << "loop latency (us): p50 " << s["latency_us"]["p50"] << ", p99 "
+            << s["latency_us"]["p99"] << "; missed commands " << plant.value("missed_commands", 0)
+            << "; deadline misses: commands " << command_misses << ", states "
+            << fuzzer.state_deadline_misses() << "; drive events "
+            << plant["drives"]["events"].size() << "\n";
   std::cout << "plant: bad_value " << plant.value("bad_value_commands", 0) << ", foreign "
             << plant.value("foreign_commands", 0) << ", stale " << plant.value("stale_commands", 0)
             << "\n";

@@ -1,9 +1,10 @@
-// Issue 12, sections 1 and 2, with real processes over real DDS on loopback (domains 20-22):
+// Issue 12, sections 1 and 2, with real processes over real DDS on loopback (domains 20-22, 37):
 // a realtime cold start holds the arm at home without any hold phase; kill -9 of agent 2 mid-run
 // puts joint 2's drive in its safe law within the watchdog (PlantStatus says so, the summary
 // records it, the lease reports the lost writer) while the other joints keep their controller; a
 // restarted agent 2 takes over at the drive's voltage without a jump; a restarted plant is a new
-// session the running agents resume bumplessly; bad --watchdog-ms / --safe-law values are refused
+// session the running agents resume bumplessly; a plant frozen for twice its lease re-creates its
+// participant and the loop resumes (domain 37); bad --watchdog-ms / --safe-law values are refused
 // naming the option.
 #include <signal.h>
 
@@ -373,6 +374,77 @@ TEST_F(Safety, RestartedPlantIsANewSessionTheRunningAgentsResumeBumplessly) {
         << a->log();
     EXPECT_EQ(a->stop(), 0) << a->log();
   }
+}
+
+// A plant stopped (SIGSTOP) for 2 s, twice its 1 s participant lease, in a realtime run (domain
+// 37): its peers drop it, and Fast DDS 2.9 would never match it again (NOTES.md session 5). On
+// waking it re-creates its participant, the agents hear it again and answer, every drive leaves
+// the safe law its watchdog put it in, and the run ends normally.
+TEST_F(Safety, AFrozenPlantReCreatesItsParticipantAndTheLoopResumes) {
+  constexpr int kDomain = 37;
+  const auto robot = plant::RobotModel::load(kArm);
+  const int n = robot.num_joints();
+  std::vector<std::unique_ptr<ChildProcess>> agents;
+  for (int i = 1; i <= n; ++i) agents.push_back(start_agent(i, kDomain));
+  Harness h(kDomain, n);
+  h.configure(arm_design().gains, home_references(robot));
+  ASSERT_FALSE(HasFatalFailure());
+
+  const std::string trace_path = ::testing::TempDir() + "/safety_frozen_trace.csv";
+  auto plant = start_plant(kDomain, 8.0, trace_path, "safety_plant_frozen");
+  std::uint64_t stop_tick = 0;
+  {  // let it run 1.5 s (joint 1's state of tick >= 1500)
+    dds::Reader<dds::StateTopic> watch(h.participant, dds::JointTopic{1});
+    const auto deadline = Clock::now() + 60s;
+    dds::Received<dds::StateSample> st;
+    while (stop_tick < 1500 && Clock::now() < deadline)
+      if (watch.take_wait(st, 1s)) stop_tick = st.value.tick;
+    ASSERT_GE(stop_tick, 1500u) << plant->log();
+  }
+  ASSERT_EQ(::kill(plant->pid(), SIGSTOP), 0);
+  std::this_thread::sleep_for(2s);  // the freeze itself (2 leases), not a wait for an event
+  ASSERT_EQ(::kill(plant->pid(), SIGCONT), 0);
+  const auto woke = Clock::now();
+
+  EXPECT_TRUE(plant->wait_for_log("re-creating its DDS participant", 10s)) << plant->log();
+  // The agents answer the new participant's states: ticks past the freeze (the plant's ticks
+  // keep wall time, so the first state after the wake is ~2000 ticks after the last before it).
+  const bool answered = h.wait_agents(
+      n, [&](const dds::StatusSample& s) { return s.last_tick > stop_tick + 2000; }, 20s);
+  const double heard_s = std::chrono::duration<double>(Clock::now() - woke).count();
+  EXPECT_TRUE(answered) << "not every agent answered the plant after its freeze\n" << plant->log();
+  std::printf(
+      "[ frozen plant ] stopped at tick %llu for 2 s; every agent answered again %.2f s "
+      "after SIGCONT\n",
+      static_cast<unsigned long long>(stop_tick), heard_s);
+  ASSERT_EQ(wait(*plant, 60s), 0) << plant->log();
+
+  const auto s = nlohmann::json::parse(slurp(plant->stdout_path()));
+  EXPECT_EQ(s["participant_rebuilds"], 1) << s.dump();
+  const auto& drives = s["drives"];
+  std::printf("[ drives ] %s\n", drives["per_joint"].dump().c_str());
+  for (int i = 0; i < n; ++i) {  // every drive went safe during the freeze and resumed
+    const auto& j = drives["per_joint"][static_cast<std::size_t>(i)];
+    EXPECT_GE(j["watchdog_trips"].get<int>(), 1) << j.dump();
+    EXPECT_EQ(j["final"], "ok") << j.dump();
+    bool went_safe = false, resumed = false;
+    for (const auto& e : drives["events"]) {
+      if (e["joint"] != i + 1) continue;
+      if (e["kind"] == "safe" && e["tick"].get<std::uint64_t>() > stop_tick) went_safe = true;
+      if (e["kind"] == "resumed") resumed = went_safe;
+    }
+    EXPECT_TRUE(went_safe && resumed) << "joint " << i + 1 << ": " << drives["events"].dump();
+  }
+  // The last second: every joint's command of (nearly) every tick applied, with gains.
+  const deploy::Trace tr = deploy::read_trace_csv(trace_path);
+  ASSERT_EQ(tr.rows, 8000u);
+  for (int i = 0; i < n; ++i) {
+    std::size_t with = 0;
+    for (std::size_t r = 7000; r < tr.rows; ++r)
+      if (tr.gains_version(static_cast<Eigen::Index>(r), i) > 0) ++with;
+    EXPECT_GE(with, 900u) << "joint " << i + 1 << ": commands in " << with << " of 1000 ticks";
+  }
+  for (auto& a : agents) EXPECT_EQ(a->stop(), 0) << a->log();
 }
 
 TEST_F(Safety, BadWatchdogAndSafeLawValuesAreRefusedNamingTheOption) {

@@ -344,6 +344,7 @@ struct Received {
 struct ReaderHealth {
   /// DDS requested-deadline misses so far (the profile's deadline passed without a sample; Fast
   /// DDS counts one per deadline period while the writer stays silent). 0 without a deadline.
+  /// On a joint's own topic, of that joint's instance only (not of a forged joint id's).
   std::uint64_t deadline_misses = 0;
   std::int64_t last_deadline_miss_ns = 0;  ///< CLOCK_MONOTONIC ns of the last miss (0: none)
   /// Matched writers lost (unmatched: their participant's lease expired or they were deleted).
@@ -369,13 +370,15 @@ class Reader {
   /// On joint `joint.joint_id`'s own topic joint_topic_name<Traits>(joint_id).
   Reader(Participant& participant, JointTopic joint, Notifier* notifier = nullptr,
          const std::string& profile = Traits::kReaderProfile, std::size_t capacity = 64)
-      : Reader(participant, joint_topic_name<Traits>(joint.joint_id), notifier, profile, capacity) {
-  }
-  /// On the topic `topic_name` (of type Traits).
+      : Reader(participant, joint_topic_name<Traits>(joint.joint_id), notifier, profile, capacity,
+               joint.joint_id) {}
+  /// On the topic `topic_name` (of type Traits). With `own_joint` > 0 (a joint's own topic),
+  /// only that joint's instance counts for the deadline (ReaderHealth::deadline_misses).
   Reader(Participant& participant, const std::string& topic_name, Notifier* notifier,
-         const std::string& profile, std::size_t capacity)
+         const std::string& profile, std::size_t capacity, std::uint16_t own_joint = 0)
       : participant_(participant),
         topic_name_(topic_name),
+        own_joint_(own_joint),
         listener_(*this),
         notifier_(notifier),
         queue_(capacity == 0 ? 1 : capacity) {
@@ -454,6 +457,13 @@ class Reader {
       eprosima::fastdds::dds::SampleInfo info;
       while (reader->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
+        if constexpr (requires { msg.joint_id(); }) {
+          if (owner.own_joint_ != 0 && !own_known.load(std::memory_order_relaxed) &&
+              msg.joint_id() == owner.own_joint_) {
+            own_instance = info.instance_handle;  // written once, before own_known
+            own_known.store(true, std::memory_order_release);
+          }
+        }
         if (owner.impair_)
           owner.impair_->submit(from_msg(msg), monotonic_ns());
         else
@@ -470,11 +480,19 @@ class Reader {
         owner.wake();
       }
     }
-    // Counted only; the node's thread decides what a miss or a lost writer means.
+    // Counted only; the node's thread decides what a miss or a lost writer means. On a joint's
+    // own topic, a sample with another key (a forged or misrouted joint id, which the node
+    // refuses and counts) makes a DDS instance of its own, and Fast DDS reports that instance's
+    // deadline as missed every period for as long as the reader lives: one sample from a
+    // hostile peer would make the node see a silent peer 200 times a second (a wake-up, a
+    // status) forever. Only the own joint's instance counts.
     void on_requested_deadline_missed(
         eprosima::fastdds::dds::DataReader*,
         const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& s) override {
-      deadline_misses.store(static_cast<std::uint64_t>(s.total_count));
+      if (owner.own_joint_ != 0 &&
+          !(own_known.load(std::memory_order_acquire) && s.last_instance_handle == own_instance))
+        return;
+      deadline_misses.fetch_add(1);
       last_deadline_miss_ns.store(monotonic_ns());
       owner.wake();
     }
@@ -492,6 +510,9 @@ class Reader {
     std::atomic<std::uint64_t> deadline_misses{0}, writers_lost{0}, liveliness_lost{0};
     std::atomic<std::int64_t> last_deadline_miss_ns{0}, last_writer_lost_ns{0};
     std::atomic<int> alive_writers{0};
+    // The own joint's DDS instance, learnt from its first sample (own_joint_ > 0 only).
+    eprosima::fastdds::dds::InstanceHandle_t own_instance;
+    std::atomic<bool> own_known{false};
   };
 
   /// Wakes whoever waits on this reader (its own notifier and the node's).
@@ -518,6 +539,7 @@ class Reader {
 
   Participant& participant_;
   std::string topic_name_;
+  std::uint16_t own_joint_;  // 1..n on a joint's own topic, 0 on a shared one
   Listener listener_;
   Notifier* notifier_;
   Notifier own_;
