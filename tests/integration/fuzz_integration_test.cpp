@@ -319,15 +319,15 @@ void expect_counted(const char* what, std::uint64_t got, std::uint64_t sent) {
 //   and one under SCHED_FIFO with 10 missed commands). Now 4 s: a 2 s step, joint 2 settled 1 s
 //   before its last 0.2 s are judged.
 // - The product: a forged joint id on a joint's topic is a DDS instance of its own, which Fast DDS
-//   reported as missing its 5 ms deadline for the rest of the run: ~2300 extra misses in each
-//   agent's and the plant's readers per 3 s run, each a wake-up and a status (the designer woke
-//   739 times a second instead of 106). dds::Reader now counts only the own joint's instance
-//   (21-460 misses per run left, all real, from the machine's load); loop p50 under the fuzzer,
-//   median of 5 interleaved runs at load 3-6: 1031 us before, 375 us after, 490 us without the
-//   fuzzer (bench/RESULTS.md).
+//   reported as missing its 5 ms deadline for the rest of the run: ~200 a second per reader, ~2300
+//   per 3 s run over the 4 agents' state readers and as many over the plant's command readers,
+//   each a wake-up and a status (the designer woke 739 times a second instead of 106). dds::Reader
+//   now counts only the own joint's instance (21-460 misses per run left, all real, from the
+//   machine's load); loop p50 under the fuzzer, median of 5 interleaved runs at load 2.9-5.5: 1031
+//   us before, 375 us after, 490 us without the fuzzer (bench/RESULTS.md).
 // The loop runs without real-time priority (as every integration test): at load 3-9 it missed
 // 1-74 % of its 16000 commands' samples and passed its checks (10 of 10 consecutive runs at load
-// 2.7-3.9, 6 of 6 at 5.3-9.3).
+// 2.7-3.9, 5 of 5 at 5.3-8.9).
 TEST(Fuzz, HostileSamplesOnEveryTopicAreRefusedAndCountedAndTheRunPassesItsChecks) {
   const fs::path out = cli_test::fresh_dir("jointnet_fuzz_it", "run");
   std::atomic<bool> stop{false};
