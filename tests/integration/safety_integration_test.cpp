@@ -1,9 +1,10 @@
-// Issue 12, sections 1 and 2, with real processes over real DDS on loopback (domains 20-22):
+// Issue 12, sections 1 and 2, with real processes over real DDS on loopback (domains 20-22, 37):
 // a realtime cold start holds the arm at home without any hold phase; kill -9 of agent 2 mid-run
 // puts joint 2's drive in its safe law within the watchdog (PlantStatus says so, the summary
 // records it, the lease reports the lost writer) while the other joints keep their controller; a
 // restarted agent 2 takes over at the drive's voltage without a jump; a restarted plant is a new
-// session the running agents resume bumplessly; bad --watchdog-ms / --safe-law values are refused
+// session the running agents resume bumplessly; a plant frozen for twice its lease re-creates its
+// participant and the loop resumes (domain 37); bad --watchdog-ms / --safe-law values are refused
 // naming the option.
 #include <signal.h>
 
@@ -373,6 +374,79 @@ TEST_F(Safety, RestartedPlantIsANewSessionTheRunningAgentsResumeBumplessly) {
         << a->log();
     EXPECT_EQ(a->stop(), 0) << a->log();
   }
+}
+
+// A plant stopped (SIGSTOP) for 2 s, twice its 1 s participant lease, in a realtime run (domain
+// 37): its peers drop it, and Fast DDS 2.9 would never match it again (NOTES.md session 5). On
+// waking it re-creates its participant, the agents hear it again and answer, every drive leaves
+// the safe law its watchdog put it in, and the run ends normally.
+TEST_F(Safety, AFrozenPlantReCreatesItsParticipantAndTheLoopResumes) {
+  constexpr int kDomain = 37;
+  const auto robot = plant::RobotModel::load(kArm);
+  const int n = robot.num_joints();
+  std::vector<std::unique_ptr<ChildProcess>> agents;
+  for (int i = 1; i <= n; ++i) agents.push_back(start_agent(i, kDomain));
+  Harness h(kDomain, n);
+  h.configure(arm_design().gains, home_references(robot));
+  ASSERT_FALSE(HasFatalFailure());
+
+  const std::string trace_path = ::testing::TempDir() + "/safety_frozen_trace.csv";
+  auto plant = start_plant(kDomain, 8.0, trace_path, "safety_plant_frozen");
+  std::uint64_t stop_tick = 0;
+  {  // let it run 1.5 s (joint 1's state of tick >= 1500)
+    dds::Reader<dds::StateTopic> watch(h.participant, dds::JointTopic{1});
+    const auto deadline = Clock::now() + 60s;
+    dds::Received<dds::StateSample> st;
+    while (stop_tick < 1500 && Clock::now() < deadline)
+      if (watch.take_wait(st, 1s)) stop_tick = st.value.tick;
+    ASSERT_GE(stop_tick, 1500u) << plant->log();
+  }
+  ASSERT_EQ(::kill(plant->pid(), SIGSTOP), 0);
+  std::this_thread::sleep_for(2s);  // the freeze itself (2 leases), not a wait for an event
+  ASSERT_EQ(::kill(plant->pid(), SIGCONT), 0);
+
+  EXPECT_TRUE(plant->wait_for_log("re-creating its DDS participant", 10s)) << plant->log();
+  ASSERT_EQ(wait(*plant, 60s), 0) << plant->log();
+
+  const auto s = nlohmann::json::parse(slurp(plant->stdout_path()));
+  EXPECT_EQ(s["participant_rebuilds"], 1) << s.dump();
+  const auto& drives = s["drives"];
+  std::printf("[ drives ] %s\n", drives["per_joint"].dump().c_str());
+  for (int i = 0; i < n; ++i) {  // every drive went safe during the freeze and resumed
+    const auto& j = drives["per_joint"][static_cast<std::size_t>(i)];
+    EXPECT_GE(j["watchdog_trips"].get<int>(), 1) << j.dump();
+    EXPECT_EQ(j["final"], "ok") << j.dump();
+    // The agents answered the new participant: the drive resumed after the freeze. (Not judged
+    // on this test's own AgentStatus reader: in 1 of 6 runs it heard no status of one agent
+    // after the freeze while that agent's commands reached the plant; cause not found, NOTES.md
+    // session 6.)
+    std::uint64_t safe_at = 0, resumed_at = 0;
+    for (const auto& e : drives["events"]) {
+      if (e["joint"] != i + 1) continue;
+      const auto tick = e["tick"].get<std::uint64_t>();
+      if (e["kind"] == "safe" && tick > stop_tick && safe_at == 0) safe_at = tick;
+      if (e["kind"] == "resumed" && safe_at != 0) resumed_at = tick;
+    }
+    EXPECT_GT(safe_at, 0u) << "joint " << i + 1 << ": " << drives["events"].dump();
+    EXPECT_GT(resumed_at, safe_at) << "joint " << i + 1 << ": " << drives["events"].dump();
+    std::printf("[ frozen plant ] joint %d: safe from tick %llu, resumed at tick %llu\n", i + 1,
+                static_cast<unsigned long long>(safe_at),
+                static_cast<unsigned long long>(resumed_at));
+  }
+  // The last second: every joint's commands (with gains) are applied again; without the rebuild
+  // none would be. At least half of the ticks: a loaded machine makes commands miss their tick
+  // (the trace's gains version is 0 where none was applied).
+  const deploy::Trace tr = deploy::read_trace_csv(trace_path);
+  ASSERT_EQ(tr.rows, 8000u);
+  for (int i = 0; i < n; ++i) {
+    std::size_t with = 0;
+    for (std::size_t r = 7000; r < tr.rows; ++r)
+      if (tr.gains_version(static_cast<Eigen::Index>(r), i) > 0) ++with;
+    std::printf("[ last second ] joint %d: commands with gains in %zu of 1000 ticks\n", i + 1,
+                with);
+    EXPECT_GE(with, 500u) << "joint " << i + 1 << ": commands in " << with << " of 1000 ticks";
+  }
+  for (auto& a : agents) EXPECT_EQ(a->stop(), 0) << a->log();
 }
 
 TEST_F(Safety, BadWatchdogAndSafeLawValuesAreRefusedNamingTheOption) {
