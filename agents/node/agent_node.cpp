@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "intake.hpp"
+#include "jointnet/node/freeze.hpp"
 #include "jointnet/node/log.hpp"
 
 namespace jointnet::agents {
@@ -83,22 +84,14 @@ class AgentNode {
     dds::Writer<dds::StatusTopic> status;
   };
 
-  /// A process stopped (SIGSTOP, a debugger, a paused VM or container, a starved scheduler) for
-  /// longer than its participant lease was dropped by its peers, while it, on waking, reads their
-  /// queued announcements and keeps them: the two sides disagree on the match, and Fast DDS 2.9
-  /// does not exchange the endpoints again (eProsima/Fast-DDS#155 and #457; seen here: the plant
-  /// never heard this agent again). A new participant is a new peer to everyone: it is matched
-  /// afresh. The controller's state is kept; the drive, in its safe law by then, is taken over
-  /// at its applied voltage (AgentIntake's take-over). Returns the time of this turn.
+  /// After a freeze longer than the participant lease (jointnet/node/freeze.hpp; seen here: the
+  /// plant never heard this agent again) the DDS side is re-created. The controller's state is
+  /// kept; the drive, in its safe law by then, is taken over at its applied voltage
+  /// (AgentIntake's take-over). Returns the time of this turn.
   std::int64_t rebuild_if_frozen(std::int64_t last_loop_ns) {
     const std::int64_t now = dds::monotonic_ns();
-    const std::int64_t lease_ns = dds_->participant.lease_ns();
-    if (lease_ns <= 0 || now - last_loop_ns <= lease_ns) return now;
-    log_.warn(
-        "this process was frozen for %lld ms, longer than its participant lease (%lld ms): its "
-        "peers have dropped it; re-creating its DDS participant so that they match it again",
-        static_cast<long long>((now - last_loop_ns) / 1'000'000),
-        static_cast<long long>(lease_ns / 1'000'000));
+    if (!node::frozen_past_lease(now - last_loop_ns, dds_->participant.lease_ns(), log_))
+      return now;
     miss_base_ += dds_->states.health().deadline_misses;  // the count runs on across shells
     dds_.reset();  // the old participant leaves first (its peers drop what they still hold)
     dds_ = std::make_unique<Shell>(o_, wake_);

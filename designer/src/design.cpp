@@ -161,10 +161,9 @@ struct DecentralizedStart {
 /// (each joint's own DARE, the coupling ignored), the same with a prescribed degree of stability
 /// (each joint's roots inside radius 0.999 .. 0.98, a margin against the coupling), and the
 /// block-diagonal part of the centralized LQR, and the per-joint LQR and the block-diagonal LQR
-/// with their integrator gains scaled by 0.3, 0.1, 0.03 (low-gain integral action). The per-joint
-/// LQR if it is inside the δ-disc (the
-/// documented start), else of the others inside the one of least H2 cost; if none is, the one of
-/// least spectral radius (for stabilize_structured).
+/// with their integrator gains scaled by 0.3, 0.1, 0.03 (low-gain integral action). Returns the
+/// per-joint LQR if it is inside the δ-disc (the documented start), else of the others inside the
+/// one of least H2 cost; if none is, the one of least spectral radius (for stabilize_structured).
 template <class Radius>
 DecentralizedStart decentralized_start(const AugmentedModel& model, const H2Problem& problem,
                                        const Eigen::MatrixXd& lqr_K, const Radius& radius_of) {

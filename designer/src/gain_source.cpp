@@ -97,12 +97,22 @@ std::string DesignChoice::describe() const {
   return s;
 }
 
-DesignOptions design_options_for(const plant::RobotModel& robot, const DesignChoice& c) {
+namespace {
+
+/// The choice's options, without the estimator's coefficients (they need the robot).
+DesignOptions options_of(const DesignChoice& c) {
   DesignOptions o;
   o.method = c.method;
   o.h2_start = c.h2_start;
   o.design_delay = c.delay_samples;
   o.link_velocity = c.link_velocity;
+  return o;
+}
+
+}  // namespace
+
+DesignOptions design_options_for(const plant::RobotModel& robot, const DesignChoice& c) {
+  DesignOptions o = options_of(c);
   if (c.with_estimator) {
     const auto& sp = robot.sensors();
     const plant::ButterworthDifferentiator bw(
@@ -115,11 +125,7 @@ DesignOptions design_options_for(const plant::RobotModel& robot, const DesignCho
 }
 
 void check_design_choice(const DesignChoice& c) {
-  DesignOptions o;
-  o.method = c.method;
-  o.h2_start = c.h2_start;
-  o.design_delay = c.delay_samples;
-  o.link_velocity = c.link_velocity;
+  DesignOptions o = options_of(c);
   if (c.with_estimator) o.estimator_b = {1.0};  // only whether there is one is checked
   check_design_options(o);
 }

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "jointnet/dds/status_board.hpp"
+#include "jointnet/node/freeze.hpp"
 #include "jointnet/node/log.hpp"
 #include "jointnet/plant/plant_stepper.hpp"
 #include "jointnet/plant/robot_model.hpp"
@@ -115,13 +116,10 @@ class PlantNode {
     std::optional<StatusPublisher> status_pub;      // jointnet/plant/status, its own thread
   };
 
-  /// A process stopped (SIGSTOP, a debugger, a paused container or VM, a starved scheduler) for
-  /// longer than its participant lease was dropped by its peers, while it, on waking, reads their
-  /// queued announcements and keeps them; Fast DDS 2.9 then never exchanges the endpoints again
-  /// (eProsima/Fast-DDS#155, #457: the agents would never hear this plant again). The agent's
-  /// shell does the same (agents/node/agent_node.cpp). A new participant is a new peer to
-  /// everyone: it is matched afresh. The session, the tick count and the physics go on; the
-  /// drives, in their safe law by then, are taken over by the agents at their applied voltage.
+  /// After a freeze longer than the participant lease (jointnet/node/freeze.hpp: the agents would
+  /// never hear this plant again) the DDS side is re-created, as the agent's is. The session, the
+  /// tick count and the physics go on; the drives, in their safe law by then, are taken over by
+  /// the agents at their applied voltage.
   /// Called at every realtime tick's start and every turn of the wait for the agents (both turn
   /// at least every 20 ms); not real-time code when it rebuilds (a frozen tick is late anyway).
   /// Not in lockstep: there the old participant's states of the tick in progress would be lost
@@ -129,25 +127,16 @@ class PlantNode {
   /// run. Returns true if it re-created the participant.
   bool rebuild_if_frozen() {
     const std::int64_t now = dds::monotonic_ns();
-    const std::int64_t lease_ns = dds_->participant.lease_ns();
     const std::int64_t gap = now - last_turn_ns_;
     last_turn_ns_ = now;
-    if (lease_ns <= 0 || gap <= lease_ns) return false;
-    log_.warn(
-        "this process was frozen for %lld ms, longer than its participant lease (%lld ms): its "
-        "peers have dropped it; re-creating its DDS participant so that they match it again",
-        static_cast<long long>(gap / 1'000'000), static_cast<long long>(lease_ns / 1'000'000));
+    if (!node::frozen_past_lease(gap, dds_->participant.lease_ns(), log_)) return false;
     for (int j = 1; j <= n_; ++j) {  // the counts run on across shells
       const dds::ReaderHealth h = dds_->commands.health(static_cast<std::uint16_t>(j));
       dds::ReaderHealth& base = health_base_[static_cast<std::size_t>(j - 1)];
       base.deadline_misses += h.deadline_misses;
       base.writers_lost += h.writers_lost;
     }
-    if (dds_->status_pub) {
-      dds_->status_pub->finish();
-      const auto& w = dds_->status_pub->write_ns();
-      status_write_ns_.insert(status_write_ns_.end(), w.begin(), w.end());
-    }
+    retire_status_publisher();
     dds_.reset();  // the old participant leaves first (its peers drop what they still hold)
     dds_ = std::make_unique<Shell>(o_, n_, wake_, mailbox_);
     ++rebuilds_;
@@ -156,6 +145,14 @@ class PlantNode {
               static_cast<unsigned long long>(sched_.next_tick()));
     last_turn_ns_ = dds::monotonic_ns();
     return true;
+  }
+
+  /// Stops the shell's PlantStatus thread and keeps its write times for the summary.
+  void retire_status_publisher() {
+    if (!dds_->status_pub) return;
+    dds_->status_pub->finish();
+    const auto& w = dds_->status_pub->write_ns();
+    status_write_ns_.insert(status_write_ns_.end(), w.begin(), w.end());
   }
 
   /// Waits until n state readers and n command writers are matched (and, with --require-gains,
@@ -375,11 +372,7 @@ class PlantNode {
       log_.warn("interrupted by signal after %llu ticks",
                 static_cast<unsigned long long>(sched_.counters().ticks_done));
     mailbox_.post(sched_, false);
-    if (dds_->status_pub) {
-      dds_->status_pub->finish();
-      const auto& w = dds_->status_pub->write_ns();
-      status_write_ns_.insert(status_write_ns_.end(), w.begin(), w.end());
-    }
+    retire_status_publisher();
     PlantRunInfo info = run_info(rc);
     if (!o_.trace.empty()) {
       try {

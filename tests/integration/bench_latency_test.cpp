@@ -137,8 +137,8 @@ TEST_F(BenchLatency, ASlowedAgentShowsUpAsItsHopLatencyAndAsMissedTicks) {
 // (phases/1_step.plant.json), the run's summary.json and latency.json give the same figures for
 // the same trace, to the last bit (each is computed from the same samples in the same order, and
 // the trace round-trips bit for bit through its CSV).
-// The run uses `--integrator arkode-erk`: it reaches the plant (its summary names it) and
-// latency.json says which integrator ran.
+// The run uses `--integrator arkode-erk`: it reaches the plant (its summary names it), and
+// latency.json carries the plant's own account of what ran.
 TEST_F(BenchLatency, PlantSummaryRunSummaryAndLatencyJsonAgreeOnTheLoopLatency) {
   const auto out = fresh_dir("agree");
   const auto r =
@@ -146,7 +146,7 @@ TEST_F(BenchLatency, PlantSummaryRunSummaryAndLatencyJsonAgreeOnTheLoopLatency) 
           "--integrator arkode-erk --quiet --out " +
           out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(read_json(out / "latency.json")["integrator"], "arkode-erk");
+  EXPECT_EQ(read_json(out / "latency.json")["plant"]["integrator"]["name"], "arkode-erk");
   EXPECT_EQ(read_json(out / "phases" / "1_step.plant.json")["integrator"]["name"], "arkode-erk");
   const auto latency = read_json(out / "latency.json")["analysis"]["all_joints"]["loop_us"];
   const auto summary = read_json(out / "summary.json")["latency_us"];

@@ -149,7 +149,6 @@ json options_json(const LatencyBenchOptions& o, const QosChoice& q, int domain,
   r["transport"] = o.transport;
   r["reliability"] = o.reliability;
   r["profile"] = q.profile;
-  r["integrator"] = o.integrator.empty() ? "cvode" : o.integrator;
   r["qos_variant"] = q.variant;
   r["secure"] = !o.secure.empty();
   r["duration_s"] = o.duration_s;
@@ -263,6 +262,7 @@ json plant_section(const json& ps) {
           {"tick_overruns", get("tick_overruns")},
           {"realtime", get("realtime", json::array())},
           {"qos", get("qos")},
+          {"integrator", get("integrator")},  // what ran: {name, steps, rhs_evals, reinits}
           {"latency_us", get("latency_us")}};
 }
 
