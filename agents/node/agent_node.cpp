@@ -1,12 +1,16 @@
 // The agent node: the DDS shell around an AgentIntake (intake.hpp decides what is accepted).
 // Listeners (in jointnet::dds::Reader) only copy samples into value types and wake `wake`; this
 // thread drains the readers into the intake and writes the commands and statuses it returns.
+// The loop's path skips that hand-off: a state is handed to the intake in the DDS thread that
+// delivers it (a ReaderHook), which writes the command there (--compute-in listener, the
+// default). One mutex keeps the intake and the writers to one thread at a time.
 // Every reader but the commit's is on this joint's own topics (jointnet/j<i>/...).
 #include "agent_node.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <memory>
+#include <mutex>
 
 #include "intake.hpp"
 #include "jointnet/node/freeze.hpp"
@@ -16,7 +20,7 @@ namespace jointnet::agents {
 
 namespace {
 
-class AgentNode {
+class AgentNode final : private dds::ReaderHook<dds::StateSample> {
  public:
   AgentNode(const AgentOptions& o, dds::Notifier& wake)
       : o_(o),
@@ -25,6 +29,7 @@ class AgentNode {
         dds_(std::make_unique<Shell>(o, wake)),
         intake_(
             {o.joint, std::int64_t{o.status_period_ms} * 1'000'000, dds_->states.topic_name()}) {
+    hook_states();
     const Shell& d = *dds_;
     log_.info(
         "started: domain %d, profile %s, QoS %s; subscribes to %s, %s, %s and %s; publishes "
@@ -41,20 +46,39 @@ class AgentNode {
                 d.references.impaired() ? " reference" : "", d.commits.impaired() ? " commit" : "");
   }
 
+  /// The DDS side goes first, while the intake its listeners hand states to still exists.
+  ~AgentNode() {
+    std::unique_ptr<Shell> old;
+    if (dds_) dds_->states.set_hook(nullptr);
+    {
+      std::lock_guard lock(mutex_);  // a listener inside the hook finishes first
+      old = std::move(dds_);
+    }
+  }
+  AgentNode(const AgentNode&) = delete;
+  AgentNode& operator=(const AgentNode&) = delete;
+
   int run(const node::ShutdownSignal& shutdown) {
     std::int64_t last_loop_ns = dds::monotonic_ns();
     while (!shutdown.requested()) {
       const std::uint64_t seen = wake_.generation();
       last_loop_ns = rebuild_if_frozen(last_loop_ns);
-      drain();
-      publish_status_if_due();
+      std::int64_t next_status_ns = 0;
+      {
+        std::lock_guard lock(mutex_);
+        drain();
+        publish_status_if_due();
+        next_status_ns = intake_.next_status_ns();
+      }
       // Woken at least 4 times per lease: a longer gap between two turns is a frozen process.
       const std::int64_t now = dds::monotonic_ns();
-      std::int64_t wait_ns = intake_.next_status_ns() - now;
+      std::int64_t wait_ns = next_status_ns - now;
       if (const std::int64_t lease = dds_->participant.lease_ns(); lease > 0)
         wait_ns = std::min(wait_ns, lease / 4);
       wake_.wait_until(seen, std::chrono::steady_clock::now() + std::chrono::nanoseconds(wait_ns));
     }
+    dds_->states.set_hook(nullptr);
+    std::lock_guard lock(mutex_);
     intake_.stop();
     const dds::StatusSample& last = intake_.publish_status(dds::monotonic_ns());
     dds_->status.write(last);
@@ -92,22 +116,50 @@ class AgentNode {
     const std::int64_t now = dds::monotonic_ns();
     if (!node::frozen_past_lease(now - last_loop_ns, dds_->participant.lease_ns(), log_))
       return now;
+    dds_->states.set_hook(nullptr);
+    std::unique_lock lock(mutex_);  // no listener is inside the hook after this
     miss_base_ += dds_->states.health().deadline_misses;  // the count runs on across shells
-    dds_.reset();  // the old participant leaves first (its peers drop what they still hold)
+    std::unique_ptr<Shell> old = std::move(dds_);
+    lock.unlock();  // a listener blocked on the mutex must not hold up the readers' deletion
+    old.reset();    // the old participant leaves first (its peers drop what they still hold)
+    lock.lock();
     dds_ = std::make_unique<Shell>(o_, wake_);
+    hook_states();
     ++rebuilds_;
     log_.info("DDS participant re-created (%llu so far); waiting for the plant's next state",
               static_cast<unsigned long long>(rebuilds_));
     return dds::monotonic_ns();
   }
 
+  void hook_states() {
+    if (o_.compute_in_listener) dds_->states.set_hook(this);
+  }
+
+  /// In the DDS thread that delivers a state (--compute-in listener): the gains, commits and
+  /// references that came before it, then the state itself, as drain() would do them.
+  dds::Delivery on_sample(dds::Received<dds::StateSample>& sample) noexcept override {
+    std::lock_guard lock(mutex_);
+    if (!dds_) return dds::Delivery::kQueueAndWake;  // between two shells: the node's thread
+    drain_inputs(*dds_);
+    state_in_ = sample;
+    on_state();
+    publish_status_if_due();  // a change the state made (an activation) is not held back
+    return dds::Delivery::kConsumed;
+  }
+
   /// Gains, commits and references before states: a state that arrived with them is computed
-  /// with them.
-  void drain() {
-    Shell& d = *dds_;
+  /// with them. Called with mutex_ held.
+  void drain_inputs(Shell& d) {
     while (d.gains.take(gains_in_)) log(intake_.on_gains(gains_in_.value));
     while (d.commits.take(commit_in_)) log(intake_.on_commit(commit_in_.value));
     while (d.references.take(reference_in_)) log(intake_.on_reference(reference_in_.value));
+  }
+
+  /// The node's turn (mutex_ held): every queued input, then the states the listener queued
+  /// (with --compute-in node, or before the hook was set), then the state deadline.
+  void drain() {
+    Shell& d = *dds_;
+    drain_inputs(d);
     while (d.states.take(state_in_)) on_state();
     const dds::ReaderHealth h = d.states.health();
     const std::uint64_t misses = miss_base_ + h.deadline_misses;
@@ -155,6 +207,7 @@ class AgentNode {
   AgentOptions o_;
   node::Logger log_;
   dds::Notifier& wake_;
+  std::mutex mutex_;  // the intake, the writers and dds_ itself: node thread vs state listener
   std::unique_ptr<Shell> dds_;
   std::uint64_t rebuilds_ = 0;
   std::uint64_t miss_base_ = 0;  // state deadline misses of the shells before this one

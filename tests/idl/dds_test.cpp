@@ -7,9 +7,11 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <regex>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -443,6 +445,71 @@ TEST_F(DdsTest, AForgedJointIdOnAJointsTopicIsDeliveredButCountsNoDeadlineMiss) 
               static_cast<unsigned long long>(r.health().deadline_misses - misses), ms);
   EXPECT_GE(r.health().deadline_misses, misses + 5);
   EXPECT_GT(r.health().last_deadline_miss_ns, 0);
+}
+
+// A ReaderHook sees each sample in the thread that delivers it and decides its fate: consumed
+// (never queued, nobody woken) or queued and woken. The agent computes its command in the hook
+// (issue 14, domain 84). A wake-up is counted as a change of the notifier's generation; the 5 ms
+// deadline of the command topic wakes it too, so those are subtracted. (Both participants are in
+// this process, so Fast DDS delivers intra-process, in the writing thread; between processes it is
+// the receiving participant's transport thread.)
+TEST_F(DdsTest, AReaderHookConsumesQueuesQuietlyOrWakesInTheDeliveringThread) {
+  struct Hook final : ReaderHook<CommandSample> {
+    Delivery on_sample(Received<CommandSample>& s) noexcept override {
+      std::lock_guard lock(mutex);
+      ticks.push_back(s.value.tick);
+      stamped = stamped && s.receive_ns > 0;
+      return s.value.tick % 3 == 0 ? Delivery::kConsumed : Delivery::kQueueAndWake;
+    }
+    std::size_t seen() {
+      std::lock_guard lock(mutex);
+      return ticks.size();
+    }
+    std::mutex mutex;
+    std::vector<std::uint64_t> ticks;
+    bool stamped = true;
+  };
+  Participant pub({"jointnet-test-agent", 84, "", kDefaultParticipantProfile});
+  Participant sub({"jointnet-test-plant", 84, "", kDefaultParticipantProfile});
+  Notifier wake;
+  Reader<CommandTopic> r(sub, JointTopic{1}, &wake);
+  Hook hook;
+  r.set_hook(&hook);
+  Writer<CommandTopic> w(pub, JointTopic{1});
+  ASSERT_TRUE(w.wait_for_matched(1, 10s));
+  ASSERT_TRUE(r.wait_for_matched(1, 10s));
+  CommandSample c;
+  c.joint_id = 1;
+  Received<CommandSample> got;
+  std::vector<std::uint64_t> queued;
+  std::uint64_t wakes = 0;
+  for (std::uint64_t k = 0; k < 30; ++k) {
+    const std::uint64_t gen = wake.generation();
+    const std::uint64_t misses = r.health().deadline_misses;
+    c.tick = k;
+    ASSERT_TRUE(w.write(c));
+    const auto deadline = std::chrono::steady_clock::now() + 5s;
+    while (hook.seen() < k + 1 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(100us);
+    ASSERT_EQ(hook.seen(), k + 1) << "the hook never saw tick " << k;
+    std::this_thread::sleep_for(1ms);  // a wake-up, if any, has happened by now
+    wakes += (wake.generation() - gen) - (r.health().deadline_misses - misses);
+    while (r.take(got)) queued.push_back(got.value.tick);
+  }
+  r.set_hook(nullptr);
+  EXPECT_TRUE(hook.stamped);
+  std::vector<std::uint64_t> expected_queue;
+  for (std::uint64_t k = 0; k < 30; ++k)
+    if (k % 3 != 0) expected_queue.push_back(k);
+  EXPECT_EQ(queued, expected_queue);  // consumed ones never queued
+  EXPECT_EQ(wakes, 20u);              // exactly the queued ones woke
+  // Without the hook every sample is queued and wakes again (the positive control).
+  const std::uint64_t gen = wake.generation();
+  c.tick = 30;
+  ASSERT_TRUE(w.write(c));
+  ASSERT_TRUE(r.take_wait(got, 5s));
+  EXPECT_EQ(got.value.tick, 30u);
+  EXPECT_GT(wake.generation(), gen);
 }
 
 TEST_F(DdsTest, GainsAreTransientLocalForLateReaders) {

@@ -141,9 +141,11 @@ class AgentIntegration : public ::testing::Test {
 
 // Two agents, lockstep over DDS, against the same JointController run in this process: every
 // command is bit-identical, the timestamps are ordered, and the agents exit 0 on SIGTERM.
+// Agent 1 computes in its DDS listener (the default), agent 2 in its node thread (--compute-in
+// node, the path before issue 14): both must equal the in-process controller exactly.
 TEST_F(AgentIntegration, LockstepCommandsEqualInProcessController) {
   constexpr int kDomain = 171;
-  AgentProcess a1(1, kDomain), a2(2, kDomain);
+  AgentProcess a1(1, kDomain), a2(2, kDomain, {"--compute-in", "node"});
   ASSERT_TRUE(a1.started() && a2.started());
   Harness h(kDomain);
   for (std::uint16_t j : {1, 2}) {

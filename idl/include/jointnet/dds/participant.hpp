@@ -355,9 +355,32 @@ struct ReaderHealth {
   int alive_writers = 0;  ///< alive writers as of the last liveliness change
 };
 
+/// What a ReaderHook decided about one sample.
+enum class Delivery : std::uint8_t {
+  kQueueAndWake,  ///< queue it and wake the reader's notifiers (what a Reader without a hook does)
+  kConsumed       ///< the hook handled it: not queued, no wake-up
+};
+
+/// Sees each valid sample of a Reader in the thread that delivers it (the receiving
+/// participant's transport thread, the impairment line's thread, or, between two participants of
+/// one process, the writing thread), before it is queued, and decides its Delivery. It lets a
+/// node take a thread hand-off off its critical path (issue 14): the agent computes and writes
+/// its command in the hook. It must be thread-safe against the node's own thread and must not
+/// block on anything the delivering thread serves; it may be called concurrently for different
+/// readers.
+template <class Value>
+class ReaderHook {
+ public:
+  virtual Delivery on_sample(Received<Value>& sample) noexcept = 0;
+
+ protected:
+  ~ReaderHook() = default;
+};
+
 /// A typed DataReader of topic `Traits` (the shared topic, or one joint's own topic), QoS from an
 /// XML profile. Its listener copies each valid sample into a bounded queue of `capacity`
-/// (preallocated; when full the oldest is dropped and counted) and notifies `notifier`.
+/// (preallocated; when full the oldest is dropped and counted) and notifies `notifier`, unless a
+/// ReaderHook (set_hook) decides otherwise.
 template <class Traits>
 class Reader {
  public:
@@ -419,6 +442,9 @@ class Reader {
       own_.wait_until(seen, deadline);
     }
   }
+  /// From now on every sample goes through `hook` first (nullptr: none). Samples queued before
+  /// stay queued. The hook must outlive the reader or be unset before it goes.
+  void set_hook(ReaderHook<Value>* hook) noexcept { hook_.store(hook, std::memory_order_release); }
   /// Samples dropped because the queue was full.
   std::uint64_t overflows() const noexcept { return overflows_.load(); }
   /// True if this reader's samples pass through an impairment DelayLine (impairment.hpp).
@@ -522,6 +548,11 @@ class Reader {
   }
 
   void push(Value&& value, std::int64_t receive_ns) {
+    if (ReaderHook<Value>* hook = hook_.load(std::memory_order_acquire); hook != nullptr) {
+      Received<Value> sample{std::move(value), receive_ns};
+      if (hook->on_sample(sample) == Delivery::kConsumed) return;
+      value = std::move(sample.value);
+    }
     {
       std::lock_guard lock(mutex_);
       if (size_ == queue_.size()) {  // full: drop the oldest
@@ -548,6 +579,7 @@ class Reader {
   std::size_t head_ = 0;
   std::size_t size_ = 0;
   std::atomic<std::uint64_t> overflows_{0};
+  std::atomic<ReaderHook<Value>*> hook_{nullptr};
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   // Last: destroyed (its timer thread joined) first, while the queue it pushes into still exists;
   // ~Reader deletes the DDS reader before that, so no listener submits during destruction.

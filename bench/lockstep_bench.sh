@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# Issue 14, target 2: the lockstep tick beside the same-run DDS ping-pong RTT, and the CPU time a
+# tick costs (every process of the loop), in ROUNDS interleaved rounds. Each round:
+#  1. jointnet-pingpong --role both (JointState ping / JointCommand pong, the loop's profiles);
+#  2. for each way of WAYS: deploy/tools/run_local.sh lockstep SHORT_S and then 3 × SHORT_S
+#     seconds (plant + 4 agents + designer; ROBOT/JOINTS/GAINS as run_local.sh takes them): the plant's tick_wall_us p50 is the tick; the CPU
+#     time of the whole run (user + sys of every process, /usr/bin/time) of the long run minus
+#     the short one, over the extra ticks, is the CPU per tick without start-up and design. On C
+#     cores the loop cannot tick faster than CPU per tick / C: the floor the tick is compared to.
+#   bench/lockstep_bench.sh BUILD_DIR DOMAIN [ROUNDS] [RT_PRIORITY] [SHORT_S] [OUT_DIR]
+# RT_PRIORITY > 0 runs the ping-pong, the plant and the agents under SCHED_FIFO (root). Uses
+# domains DOMAIN..DOMAIN+2. Prints one Markdown row per round and way, and the medians per way.
+# Env WAYS (default "default baseline"), each one of:
+#   default    the nodes' defaults (the agent computes its command in its DDS listener);
+#   baseline   the path before issue 14 (`jointnet-agent --compute-in node`: the listener queues
+#              the state and wakes the node's thread, which computes and writes).
+# (A third way, the lockstep plant woken once per tick instead of at every command, was measured
+# in session 7 at 1.00-1.01x the tick and 0.98x the CPU, and not kept: bench/RESULTS.md.)
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+build=${1:?build dir}; domain=${2:?domain}; rounds=${3:-3}; prio=${4:-0}; short=${5:-5}
+out=${6:-$(mktemp -d /tmp/jointnet_lockstep_bench.XXXXXX)}
+ways=${WAYS:-default baseline}
+mkdir -p "$out"
+rt=(); [[ "$prio" -gt 0 ]] && rt=(chrt -f "$prio")
+echo "# $(date -u +%FT%TZ) nproc=$(nproc) $(lscpu | grep 'Model name' | sed 's/  */ /g') build=$build" \
+  "prio=$prio short=${short}s ways=[$ways] out=$out" >&2
+flags() {  # flags WAY: sets AGENT_FLAGS
+  case $1 in
+    default) AGENT_FLAGS="" ;;
+    baseline) AGENT_FLAGS="--compute-in node" ;;
+    *) echo "unknown way '$1' in WAYS (default, baseline)" >&2; exit 64 ;;
+  esac
+  export AGENT_FLAGS
+}
+run() {  # run NAME SECONDS DOMAIN: one lockstep run, its summary and its CPU time
+  /usr/bin/time -f "%U %S" -o "$out/$1.cpu" "$here/deploy/tools/run_local.sh" "$build" lockstep \
+    "$2" "$3" "$prio" >"$out/$1.json" 2>"$out/$1.err"
+}
+for r in $(seq 1 "$rounds"); do
+  echo "$(cut -d' ' -f1-3 /proc/loadavg)" >"$out/r$r.load"
+  "${rt[@]}" "$build/deploy/jointnet-pingpong" --role both --domain "$domain" --count 5000 \
+    --warmup 500 --quiet --json "$out/r$r.pingpong.json" >/dev/null
+  for w in $ways; do
+    flags "$w"
+    run "r$r.$w.short" "$short" $((domain + 1))
+    run "r$r.$w.long" $((3 * short)) $((domain + 2))
+  done
+  echo "$(cut -d' ' -f1-3 /proc/loadavg)" >>"$out/r$r.load"
+done
+/usr/bin/python3 - "$out" "$rounds" "$(nproc)" $ways <<'PY'
+import json, statistics, sys
+out, rounds, cores, ways = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4:]
+def summary(name):
+    return json.loads(open(f"{out}/{name}.json").read().strip().splitlines()[-1])
+def cpu(name):
+    u, s = open(f"{out}/{name}.cpu").read().split()[-2:]
+    return float(u) + float(s)
+rows = {w: [] for w in ways}
+print("| round | way | ping-pong RTT p50 µs | tick p50 µs | tick / RTT | CPU per tick µs (all "
+      "processes) | floor = CPU / cores µs | tick / floor | real-time factor | load 1 min (before→after) |")
+print("|---|---|---:|---:|---:|---:|---:|---:|---:|---|")
+for r in range(1, rounds + 1):
+    rtt = json.load(open(f"{out}/r{r}.pingpong.json"))["rtt_us"]["p50"]
+    load = open(f"{out}/r{r}.load").read().split()
+    for w in ways:
+        s, l = summary(f"r{r}.{w}.short"), summary(f"r{r}.{w}.long")
+        tick = l["tick_wall_us"]["p50"]
+        per_tick = (cpu(f"r{r}.{w}.long") - cpu(f"r{r}.{w}.short")) / (l["ticks"] - s["ticks"]) * 1e6
+        floor = per_tick / cores
+        rows[w].append((rtt, tick, tick / rtt, per_tick, floor, tick / floor, l["realtime_factor"]))
+        print(f"| {r} | {w} | {rtt:.1f} | {tick:.1f} | {tick / rtt:.2f} | {per_tick:.1f} | {floor:.1f} "
+              f"| {tick / floor:.2f} | {l['realtime_factor']:.2f} | {load[0]}→{load[3]} |")
+base = ways[-1]
+mb = [statistics.median(c) for c in zip(*rows[base])]
+for w in ways:
+    m = [statistics.median(c) for c in zip(*rows[w])]
+    print(f"| **median** | {w} | {m[0]:.1f} | {m[1]:.1f} | **{m[2]:.2f}** | {m[3]:.1f} | {m[4]:.1f} "
+          f"| {m[5]:.2f} | {m[6]:.2f} | |")
+    print(f"SUMMARY way={w} tick/RTT={m[2]:.2f} tick_p50={m[1]:.1f}us rtt_p50={m[0]:.1f}us "
+          f"cpu_per_tick={m[3]:.1f}us floor={m[4]:.1f}us tick/floor={m[5]:.2f} "
+          f"tick_vs_{base}={m[1] / mb[1]:.2f} cpu_vs_{base}={m[3] / mb[3]:.2f}")
+PY
+echo "raw outputs: $out" >&2
