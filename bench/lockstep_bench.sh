@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Issue 14, target 2: the lockstep tick beside the same-run DDS ping-pong RTT, and the CPU time a
 # tick costs (every process of the loop), in ROUNDS interleaved rounds. Each round:
-#  1. jointnet-pingpong --role both (JointState ping / JointCommand pong, the loop's profiles);
+#  1. jointnet-pingpong --role both (JointState ping / JointCommand pong, the loop's profiles and
+#     paths: the pong answers in its DDS listener as the agent does), 1000 and then 5000 round
+#     trips: the RTT p50 of the long run, and the CPU time of a round trip (both processes,
+#     long minus short over the 4000 extra round trips);
 #  2. for each way of WAYS: deploy/tools/run_local.sh lockstep SHORT_S and then 3 × SHORT_S
 #     seconds (plant + 4 agents + designer; ROBOT/JOINTS/GAINS as run_local.sh takes them): the plant's tick_wall_us p50 is the tick; the CPU
 #     time of the whole run (user + sys of every process, /usr/bin/time) of the long run minus
@@ -39,8 +42,10 @@ run() {  # run NAME SECONDS DOMAIN: one lockstep run, its summary and its CPU ti
 }
 for r in $(seq 1 "$rounds"); do
   echo "$(cut -d' ' -f1-3 /proc/loadavg)" >"$out/r$r.load"
-  "${rt[@]}" "$build/deploy/jointnet-pingpong" --role both --domain "$domain" --count 5000 \
-    --warmup 500 --quiet --json "$out/r$r.pingpong.json" >/dev/null
+  for c in 1000 5000; do
+    /usr/bin/time -f "%U %S" -o "$out/r$r.pingpong$c.cpu" "${rt[@]}" "$build/deploy/jointnet-pingpong" \
+      --role both --domain "$domain" --count "$c" --warmup 500 --quiet --json "$out/r$r.pingpong$c.json" >/dev/null
+  done
   for w in $ways; do
     flags "$w"
     run "r$r.$w.short" "$short" $((domain + 1))
@@ -56,29 +61,35 @@ def summary(name):
 def cpu(name):
     u, s = open(f"{out}/{name}.cpu").read().split()[-2:]
     return float(u) + float(s)
+joints = int(__import__("os").environ.get("JOINTS", "4"))
 rows = {w: [] for w in ways}
-print("| round | way | ping-pong RTT p50 µs | tick p50 µs | tick / RTT | CPU per tick µs (all "
-      "processes) | floor = CPU / cores µs | tick / floor | real-time factor | load 1 min (before→after) |")
-print("|---|---|---:|---:|---:|---:|---:|---:|---:|---|")
+print("| round | way | ping-pong RTT p50 µs | CPU per RTT µs | tick p50 µs | tick / RTT | CPU per tick "
+      "µs (all processes) | floor = CPU / cores µs | tick / floor | n × CPU per RTT / cores µs "
+      "| real-time factor | load 1 min (before→after) |")
+print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
 for r in range(1, rounds + 1):
-    rtt = json.load(open(f"{out}/r{r}.pingpong.json"))["rtt_us"]["p50"]
+    rtt = json.load(open(f"{out}/r{r}.pingpong5000.json"))["rtt_us"]["p50"]
+    cpu_rtt = (cpu(f"r{r}.pingpong5000") - cpu(f"r{r}.pingpong1000")) / 4000 * 1e6
     load = open(f"{out}/r{r}.load").read().split()
     for w in ways:
         s, l = summary(f"r{r}.{w}.short"), summary(f"r{r}.{w}.long")
         tick = l["tick_wall_us"]["p50"]
         per_tick = (cpu(f"r{r}.{w}.long") - cpu(f"r{r}.{w}.short")) / (l["ticks"] - s["ticks"]) * 1e6
         floor = per_tick / cores
-        rows[w].append((rtt, tick, tick / rtt, per_tick, floor, tick / floor, l["realtime_factor"]))
-        print(f"| {r} | {w} | {rtt:.1f} | {tick:.1f} | {tick / rtt:.2f} | {per_tick:.1f} | {floor:.1f} "
-              f"| {tick / floor:.2f} | {l['realtime_factor']:.2f} | {load[0]}→{load[3]} |")
+        law = joints * cpu_rtt / cores
+        rows[w].append((rtt, cpu_rtt, tick, tick / rtt, per_tick, floor, tick / floor, law,
+                        l["realtime_factor"]))
+        print(f"| {r} | {w} | {rtt:.1f} | {cpu_rtt:.1f} | {tick:.1f} | {tick / rtt:.2f} | {per_tick:.1f} "
+              f"| {floor:.1f} | {tick / floor:.2f} | {law:.1f} | {l['realtime_factor']:.2f} "
+              f"| {load[0]}→{load[3]} |")
 base = ways[-1]
 mb = [statistics.median(c) for c in zip(*rows[base])]
 for w in ways:
     m = [statistics.median(c) for c in zip(*rows[w])]
-    print(f"| **median** | {w} | {m[0]:.1f} | {m[1]:.1f} | **{m[2]:.2f}** | {m[3]:.1f} | {m[4]:.1f} "
-          f"| {m[5]:.2f} | {m[6]:.2f} | |")
-    print(f"SUMMARY way={w} tick/RTT={m[2]:.2f} tick_p50={m[1]:.1f}us rtt_p50={m[0]:.1f}us "
-          f"cpu_per_tick={m[3]:.1f}us floor={m[4]:.1f}us tick/floor={m[5]:.2f} "
-          f"tick_vs_{base}={m[1] / mb[1]:.2f} cpu_vs_{base}={m[3] / mb[3]:.2f}")
+    print(f"| **median** | {w} | {m[0]:.1f} | {m[1]:.1f} | {m[2]:.1f} | **{m[3]:.2f}** | {m[4]:.1f} "
+          f"| {m[5]:.1f} | {m[6]:.2f} | {m[7]:.1f} | {m[8]:.2f} | |")
+    print(f"SUMMARY way={w} tick/RTT={m[3]:.2f} tick_p50={m[2]:.1f}us rtt_p50={m[0]:.1f}us "
+          f"cpu_per_rtt={m[1]:.1f}us cpu_per_tick={m[4]:.1f}us floor={m[5]:.1f}us "
+          f"tick/floor={m[6]:.2f} tick_vs_{base}={m[2] / mb[2]:.2f} cpu_vs_{base}={m[4] / mb[4]:.2f}")
 PY
 echo "raw outputs: $out" >&2

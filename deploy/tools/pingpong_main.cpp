@@ -1,7 +1,10 @@
 // jointnet-pingpong: the DDS floor. A ping participant publishes JointState-typed samples, a pong
 // participant (another process) answers each with a JointCommand-typed sample; the ping side
 // reports the round-trip time percentiles. Same types, same XML profiles (state_*/command_*),
-// same listener -> queue -> thread hand-off as the agent, so it is the floor of the control loop.
+// same paths as the loop, so it is the floor of the control loop: the ping side waits in its own
+// thread for the answer (listener -> queue -> thread, as the plant), the pong side answers in the
+// DDS thread that delivers the ping (a dds::ReaderHook, as the agent; `--answer-in thread`: the
+// listener -> queue -> thread hand-off the agent had before issue 14).
 // --qos-variant picks the loop variant of the state/command profiles (jointnet_qos.xml) exactly
 // as the nodes do; --rt-priority/--cpus/--mlockall apply the nodes' real-time hygiene to both
 // sides, so `jointnet bench latency` measures its floor under the same conditions as the loop.
@@ -49,6 +52,31 @@ struct Options {
   int warmup = 500;
   int timeout_ms = 10000;
   std::string json;
+  std::string answer_in = "listener";  ///< pong: listener (as the agent) or thread
+};
+
+/// The pong for ping `s`.
+CommandSample pong_for(const Received<StateSample>& s) {
+  CommandSample c;
+  c.joint_id = s.value.joint_id;
+  c.tick = s.value.tick;
+  c.state_publish_ns = s.value.publish_ns;
+  c.receive_ns = s.receive_ns;
+  c.publish_ns = monotonic_ns();
+  return c;
+}
+
+/// --answer-in listener: the pong written in the thread that delivers the ping.
+class AnswerInListener final : public ReaderHook<StateSample> {
+ public:
+  explicit AnswerInListener(Writer<PongTopic>& out) : out_(out) {}
+  Delivery on_sample(Received<StateSample>& s) noexcept override {
+    out_.write(pong_for(s));
+    return Delivery::kConsumed;
+  }
+
+ private:
+  Writer<PongTopic>& out_;
 };
 
 ParticipantOptions participant_options(const Options& o, const char* name) {
@@ -57,8 +85,10 @@ ParticipantOptions participant_options(const Options& o, const char* name) {
 
 int run_pong(const Options& o, Notifier& wake, const jointnet::node::ShutdownSignal& shutdown) {
   Participant participant(participant_options(o, "jointnet-pong"));
-  Reader<PingTopic> in(participant, &wake);
   Writer<PongTopic> out(participant);
+  AnswerInListener answer(out);  // outlives the reader
+  Reader<PingTopic> in(participant, &wake);
+  if (o.answer_in == "listener") in.set_hook(&answer);
   Received<StateSample> s;
   while (!shutdown.requested()) {
     const std::uint64_t seen = wake.generation();
@@ -66,14 +96,9 @@ int run_pong(const Options& o, Notifier& wake, const jointnet::node::ShutdownSig
       wake.wait_until(seen, std::chrono::steady_clock::now() + std::chrono::seconds(1));
       continue;
     }
-    CommandSample c;
-    c.joint_id = s.value.joint_id;
-    c.tick = s.value.tick;
-    c.state_publish_ns = s.value.publish_ns;
-    c.receive_ns = s.receive_ns;
-    c.publish_ns = monotonic_ns();
-    out.write(c);
+    out.write(pong_for(s));
   }
+  in.set_hook(nullptr);
   return 0;
 }
 
@@ -94,15 +119,16 @@ void report(const Options& o, const Participant& participant, std::vector<double
   const std::string variant =
       participant.qos_variant().empty() ? "reliable" : participant.qos_variant();
   std::printf(
-      "jointnet-pingpong: profile %s, variant %s, %zu round trips (%d lost), payload "
-      "JointState %u B / JointCommand %u B\n"
+      "jointnet-pingpong: profile %s, variant %s, pong answers in its %s, %zu round trips (%d "
+      "lost), payload JointState %u B / JointCommand %u B\n"
       "  rtt_us min %.1f p50 %.1f p90 %.1f p99 %.1f p99.9 %.1f max %.1f (wall %.2f s)\n",
-      participant.profile().c_str(), variant.c_str(), rtt_us.size(), lost, ping_bytes, pong_bytes,
-      min, p50, p90, p99, p999, max, wall_s);
+      participant.profile().c_str(), variant.c_str(), o.answer_in.c_str(), rtt_us.size(), lost,
+      ping_bytes, pong_bytes, min, p50, p90, p99, p999, max, wall_s);
   if (o.json.empty()) return;
   const auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
   const nlohmann::json j{{"profile", participant.profile()},
                          {"qos_variant", variant},
+                         {"answer_in", o.answer_in},
                          {"round_trips", rtt_us.size()},
                          {"lost", lost},
                          {"ping_bytes", ping_bytes},
@@ -176,6 +202,11 @@ int main(int argc, char** argv) {
   app.add_option("--timeout-ms", o.timeout_ms, "discovery timeout (ms)")
       ->check(CLI::PositiveNumber);
   app.add_option("--json", o.json, "also write the result as JSON to this file");
+  app.add_option("--answer-in", o.answer_in,
+                 "where the pong side answers: listener (in the DDS thread that delivers the "
+                 "ping, as the agent computes its command) or thread (queued for its own thread)")
+      ->check(CLI::IsMember({"listener", "thread"}))
+      ->capture_default_str();
   if (const auto rc = jointnet::node::parse_command_line(app, argc, argv)) return *rc;
   return jointnet::node::run_main("jointnet-pingpong", [&] {
     // Before any DDS thread exists (threads inherit policy and affinity); reported either way.
@@ -186,7 +217,7 @@ int main(int argc, char** argv) {
     if (o.role == "pong") return run_pong(o, wake, shutdown);
     if (o.role == "ping") return run_ping(o, wake, shutdown);
     // both: the pong side in a child process (in-process delivery would bypass the transport).
-    std::vector<std::string> args = {argv[0], "--role", "pong"};
+    std::vector<std::string> args = {argv[0], "--role", "pong", "--answer-in", o.answer_in};
     for (const auto& a : o.node.to_args()) args.push_back(a);
     std::vector<char*> cargv;
     for (auto& a : args) cargv.push_back(a.data());
