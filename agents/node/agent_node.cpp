@@ -82,6 +82,8 @@ class AgentNode final : private dds::ReaderHook<dds::StateSample> {
     intake_.stop();
     const dds::StatusSample& last = intake_.publish_status(dds::monotonic_ns());
     dds_->status.write(last);
+    // Delivered before the participant goes: the launcher waits for every agent's "stopping".
+    dds_->status.wait_for_acknowledgments(std::chrono::milliseconds(500));
     log_.info("stopping on signal %d after %llu ticks", shutdown.signal(),
               static_cast<unsigned long long>(last.commands_published));
     return 0;

@@ -63,6 +63,13 @@ void add_launch_options(CLI::App& cmd, deploy::LaunchOptions& l) {
   cmd.add_option("--setup-timeout", l.setup_timeout_s,
                  "seconds allowed for discovery and set-up per phase")
       ->capture_default_str();
+  cmd.add_option("--processes", l.processes,
+                 "auto|once|per-phase: once runs every phase with one set of processes (a new "
+                 "plant session per phase; lockstep without fault injection, --deploy or "
+                 "--swap-at), per-phase starts fresh processes for each phase; auto (the "
+                 "default) is once where that fits")
+      ->check(CLI::IsMember({"auto", "once", "per-phase"}))
+      ->capture_default_str();
   // Delay/jitter/loss injection: checked here (naming the option), passed to the nodes as --impair.
   cmd.add_option_function<std::string>(
       "--impair-agents",

@@ -19,6 +19,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
   app.add_option("--duration", o.duration_s, "run length (s)")->capture_default_str();
+  app.add_option("--phase-durations", o.phase_durations_s,
+                 "lockstep: run these phases (s each, comma separated) one after the other in "
+                 "this process, each a new session from home that starts once every agent runs "
+                 "reference version <phase number>; one JSON summary line per phase; --trace "
+                 "must contain {phase}")
+      ->delimiter(',');
   app.add_option("--robot", o.robot,
                  "robot description (YAML naming its URDF; default share/jointnet/models/"
                  "compact_arm.yaml)");

@@ -7,6 +7,7 @@
 /// Not real-time safe to construct; run_plant() is the node.
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/error.hpp"
@@ -21,10 +22,15 @@ struct PlantNodeOptions {
   std::string robot;  ///< robot YAML
   PlantMode mode = PlantMode::kLockstep;
   double duration_s = 2.0;  ///< run length (s); ticks = round(duration / T)
-  node::NodeOptions node;   ///< domain, QoS, impairment (on the command and status readers),
-                            ///< real-time settings (applied by run_plant before any DDS thread
-                            ///< exists; reported in the JSON summary, a refusal is not an
-                            ///< error), --quiet
+  /// Lockstep: one session per entry (s each) instead of one run of duration_s, all in this
+  /// process on one participant: phase p (1-based) starts from the home equilibrium with a new
+  /// session id once every agent reports reference version p, and prints its own summary line;
+  /// the trace path's "{phase}" becomes p (check_phases).
+  std::vector<double> phase_durations_s;
+  node::NodeOptions node;  ///< domain, QoS, impairment (on the command and status readers),
+                           ///< real-time settings (applied by run_plant before any DDS thread
+                           ///< exists; reported in the JSON summary, a refusal is not an
+                           ///< error), --quiet
   bool ideal_sensors = false;
   Integrator integrator = Integrator::kCvode;  ///< the plant's SUNDIALS integrator (--integrator)
   std::string trace;                           ///< CSV output (empty: none)

@@ -3,7 +3,9 @@
 /// law, voltage limits and the holding voltage every drive starts with), the session id and the
 /// impairment counters of its command readers. Part of the node shell; not real-time code.
 
+#include <cstddef>
 #include <cstdint>
+#include <string>
 
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/plant/robot_model.hpp"
@@ -21,7 +23,16 @@ std::uint64_t plan_ticks(double duration_s, double period_s);
 /// joint's voltage limit and, as every drive's voltage before its first command, the holding
 /// voltage of the home equilibrium (plant::static_equilibrium at q = 0, the same the in-process
 /// loop starts from). Throws ConfigError as plan_ticks and TickScheduler do.
-TickSchedulerOptions scheduler_options(const PlantNodeOptions& o, const RobotModel& model);
+TickSchedulerOptions scheduler_options(const PlantNodeOptions& o, const RobotModel& model,
+                                       double duration_s);
+
+/// Checks --phase-durations against the other options: lockstep only, each phase finite and
+/// > 0, and a --trace that names where each phase's trace goes ("{phase}" in it). Throws
+/// ConfigError naming the option and the value.
+void check_phases(const PlantNodeOptions& o);
+
+/// `trace` with "{phase}" replaced by `phase` (1-based); `trace` itself if it has none.
+std::string phase_trace_path(const std::string& trace, std::size_t phase);
 
 /// A fresh nonzero plant session id (JointState.session_id): agents take a new value as a new
 /// plant run.

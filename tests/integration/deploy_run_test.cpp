@@ -11,8 +11,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <vector>
 
@@ -118,6 +120,65 @@ TEST(JointnetRun, PaperExperimentInLockstepPassesEveryCheck) {
   EXPECT_TRUE(fs::exists(out / "report.md"));
   EXPECT_EQ(count_nodes(191), 0);
   fs::remove_all(out);
+}
+
+// Issue 14, target 5: a lockstep run's phases with one set of processes (one plant process
+// running a session per phase, the agents and the designer kept) give exactly the trace of fresh
+// processes per phase: every agent takes over at the new session's drive voltage as a fresh one
+// does. A 2-joint chain keeps it short (3 phases of 4 s); its checks are not the point here.
+TEST(JointnetRun, OneSetOfProcessesGivesTheTraceOfFreshProcessesPerPhase) {
+  std::map<std::string, std::vector<std::string>> rows;
+  for (const auto& [mode, domain] : {std::pair{"once", 83}, std::pair{"per-phase", 84}}) {
+    const auto out = fresh_dir(std::string("processes_") + mode);
+    const auto r =
+        run("run --robot chain:2 --mode lockstep --experiment paper --duration 4 "
+            "--no-plots --processes " +
+            std::string(mode) + " --domain " + std::to_string(domain) + " --out " + out.string());
+    ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 6) << mode << ": " << r.output;
+    EXPECT_THAT(r.output, HasSubstr(std::string(mode) == "once" ? "for every phase" : "per phase"));
+    const auto s = read_json(out / "summary.json");
+    EXPECT_EQ(s["processes"], mode);
+    EXPECT_EQ(s["ticks"].get<int>(), 12000);
+    std::ifstream trace(out / "trace.csv");
+    for (std::string line; std::getline(trace, line);) rows[mode].push_back(line);
+    if (std::string(mode) == "once") {  // one plant process, three sessions
+      const auto plant_lines = [&] {
+        std::ifstream in(out / "phases" / "plant.json");
+        std::vector<nlohmann::json> v;
+        for (std::string line; std::getline(in, line);)
+          if (!line.empty()) v.push_back(nlohmann::json::parse(line));
+        return v;
+      }();
+      ASSERT_EQ(plant_lines.size(), 3u);
+      std::set<std::uint64_t> sessions;
+      for (std::size_t p = 0; p < 3; ++p) {
+        EXPECT_EQ(plant_lines[p]["phase"], p + 1);
+        EXPECT_EQ(plant_lines[p]["ticks"], 4000);
+        EXPECT_EQ(plant_lines[p]["participant_rebuilds"], 0);
+        sessions.insert(plant_lines[p]["session_id"].get<std::uint64_t>());
+      }
+      EXPECT_EQ(sessions.size(), 3u);
+    }
+    EXPECT_EQ(count_nodes(domain), 0);
+    fs::remove_all(out);
+  }
+  ASSERT_EQ(rows["once"].size(), 12001u);
+  ASSERT_EQ(rows["once"].size(), rows["per-phase"].size());
+  for (std::size_t i = 0; i < rows["once"].size(); ++i)
+    ASSERT_EQ(rows["once"][i], rows["per-phase"][i]) << "trace.csv line " << i + 1;
+}
+
+TEST(JointnetRun, BadProcessesValuesAreRefusedNamingTheOption) {
+  const auto bad = run("run --mode lockstep --processes twice --domain 84 --out " +
+                       fresh_dir("processes_bad").string());
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_THAT(bad.output, HasSubstr("--processes"));
+  EXPECT_THAT(bad.output, HasSubstr("twice"));
+  const auto realtime = run("run --mode realtime --processes once --domain 84 --out " +
+                            fresh_dir("processes_rt").string());
+  EXPECT_EQ(realtime.exit_code, 1) << realtime.output;
+  EXPECT_THAT(realtime.output, HasSubstr("--processes once: only for a lockstep run"));
+  EXPECT_EQ(count_nodes(84), 0);
 }
 
 // A design with the integrator on the link position (integrator_on: link_position in the robot

@@ -135,6 +135,21 @@ TEST(PlantNode, OffersTheIntegratorOptionAndRejectsAnUnknownOneBeforeAnyDds) {
   EXPECT_THAT(bad.output, HasSubstr("rk4"));
 }
 
+// --phase-durations (issue 14, one plant process for every phase of a lockstep run) is checked
+// before any DDS entity exists, naming the option and the value.
+TEST(PlantNode, BadPhaseDurationsAreRefusedBeforeAnyDds) {
+  const auto realtime = run("--mode realtime --phase-durations 1,2", "plant/jointnet-plant");
+  EXPECT_EQ(realtime.exit_code, 1) << realtime.output;
+  EXPECT_THAT(realtime.output, HasSubstr("--phase-durations: only in lockstep"));
+  const auto negative = run("--mode lockstep --phase-durations 1,-2", "plant/jointnet-plant");
+  EXPECT_EQ(negative.exit_code, 1) << negative.output;
+  EXPECT_THAT(negative.output, HasSubstr("phase 2 has -2 s"));
+  const auto trace =
+      run("--mode lockstep --phase-durations 1,2 --trace /tmp/never.csv", "plant/jointnet-plant");
+  EXPECT_EQ(trace.exit_code, 1) << trace.output;
+  EXPECT_THAT(trace.output, HasSubstr("must contain {phase}"));
+}
+
 TEST(SimulateCommand, RejectsABadRobot) {
   const auto r = run("simulate --robot /nonexistent.yaml --signal hold --out /tmp/never.csv");
   EXPECT_EQ(r.exit_code, 1);

@@ -41,23 +41,34 @@ PhaseSpec phase_spec(const Experiment& e, std::size_t index) {
 struct Phases {
   std::vector<PhaseResult> results;
   int domain = 0;
-  int failures = 0;  ///< nodes that ended with an unexpected status
+  int failures = 0;   ///< nodes that ended with an unexpected status
+  bool once = false;  ///< one set of processes for every phase (Launcher::run_phases_once)
 };
 
 /// Every phase of `exp` through one launcher (its participant and shared-memory files are gone
 /// when this returns).
 Phases run_phases(const RunOptions& o, const LaunchOptions& launch, const Experiment& exp, int n,
                   const fs::path& gains, Interruption& stop) {
+  const bool once = processes_once(launch, o.hooks.before_plant || o.hooks.while_running);
   Launcher launcher(launch, n, o.out, gains, stop);
   Progress(o.quiet).line("experiment " + exp.name + ": " + std::to_string(exp.phases.size()) +
                          " phase(s), " + format_number(exp.duration_s(), 6) +
                          " s of simulated time, mode " + launch.mode + ", DDS domain " +
                          std::to_string(launcher.domain()) + ", " + std::to_string(n) +
-                         " agents + plant + designer per phase; output in " + o.out.string());
+                         " agents + plant + designer " +
+                         (once ? "for every phase (a plant session per phase)" : "per phase") +
+                         "; output in " + o.out.string());
   Phases out;
   out.domain = launcher.domain();
+  out.once = once;
+  std::vector<PhaseRun> runs;
+  if (once) {
+    std::vector<PhaseSpec> specs;
+    for (std::size_t p = 0; p < exp.phases.size(); ++p) specs.push_back(phase_spec(exp, p));
+    runs = launcher.run_phases_once(specs);
+  }
   for (std::size_t p = 0; p < exp.phases.size(); ++p) {
-    PhaseRun run = launcher.run_phase(phase_spec(exp, p), o.hooks);
+    PhaseRun run = once ? std::move(runs[p]) : launcher.run_phase(phase_spec(exp, p), o.hooks);
     out.failures += run.process_failures;
     out.results.push_back({&exp.phases[p], std::move(run.trace), std::move(run.plant_summary),
                            run.wall_s, std::move(run.agent_status),
@@ -144,6 +155,7 @@ RunOutcome run_experiment(const RunOptions& o, Interruption* interruption) {
       o, exp, outcome.results, std::vector<double>(vmax.data(), vmax.data() + n), phases.domain,
       phases.failures,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count());
+  outcome.summary["processes"] = phases.once ? "once" : "per-phase";
   outcome.plots = write_run_outputs(o, outcome.summary, outcome.results);
   if (o.print_summary) {
     print_summary_table(std::cout, outcome.summary);

@@ -53,6 +53,39 @@ std::vector<int> stop_together(const std::vector<std::unique_ptr<ChildProcess>>&
   return status;
 }
 
+/// The JSON objects among the lines of `path` written so far (a plant's summary lines).
+std::vector<nlohmann::json> json_lines(const fs::path& path) {
+  std::vector<nlohmann::json> out;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line.front() != '{') continue;
+    try {
+      out.push_back(nlohmann::json::parse(line));
+    } catch (const nlohmann::json::exception&) {
+      break;  // a line still being written
+    }
+  }
+  return out;
+}
+
+/// `now`'s counters of refused samples minus `before`'s (the phase's share of a persistent
+/// agent's counts), the rest of `now` as it is.
+dds::StatusSample phase_counts(dds::StatusSample now, const dds::StatusSample& before) {
+  const auto minus = [](std::uint64_t& a, std::uint64_t b) { a = a >= b ? a - b : 0; };
+  minus(now.foreign_samples_dropped, before.foreign_samples_dropped);
+  minus(now.stale_samples_dropped, before.stale_samples_dropped);
+  minus(now.malformed_states_refused, before.malformed_states_refused);
+  minus(now.far_tick_states_refused, before.far_tick_states_refused);
+  minus(now.session_states_refused, before.session_states_refused);
+  minus(now.tick_resyncs, before.tick_resyncs);
+  minus(now.gains_rejected, before.gains_rejected);
+  minus(now.stale_gains_refused, before.stale_gains_refused);
+  minus(now.commits_ignored, before.commits_ignored);
+  minus(now.references_rejected, before.references_rejected);
+  return now;
+}
+
 }  // namespace
 
 int pick_domain(std::optional<int> requested) {
@@ -303,6 +336,184 @@ Launcher::Launcher(const LaunchOptions& options, int num_joints, fs::path out, f
 Launcher::~Launcher() {
   conductor_.reset();
   dds::clean_shm();
+}
+
+/// Every phase of a lockstep run with one set of processes (--processes once): n agents and
+/// the designer started once, and one plant process that runs the phases as sessions
+/// (jointnet-plant --phase-durations). For each phase the conductor publishes the references
+/// (version = the phase's number), waits until every agent runs them, and the plant, which
+/// waits for the same, runs the phase from home and prints its summary line; the phase's trace
+/// and summary are then filed as run_phase files them. Its destructor stops what still runs.
+class Launcher::Persistent {
+ public:
+  Persistent(Launcher& l, const std::vector<PhaseSpec>& specs)
+      : l_(l),
+        specs_(specs),
+        plant_json_(l.out_ / "phases" / "plant.json"),
+        trace_pattern_(l.out_ / "phases" / "phase{phase}.trace.csv") {}
+  ~Persistent() {
+    if (plant_) plant_->stop(grace());
+    stop_together(nodes_, grace());
+  }
+  Persistent(const Persistent&) = delete;
+  Persistent& operator=(const Persistent&) = delete;
+
+  std::vector<PhaseRun> run() {
+    Conductor& c = *l_.conductor_;
+    c.reset();
+    const WaitGuard guard = [this] { check_nodes(); };
+    std::vector<PhaseRun> runs;
+    std::vector<dds::StatusSample> before(static_cast<std::size_t>(l_.n_));
+    for (const PhaseSpec& spec : specs_) {
+      l_.progress_.print("phase " + std::to_string(spec.index + 1) + "/" +
+                         std::to_string(spec.count) + " " + spec.name + ": ");
+      if (spec.index == 0) {  // all at once: each waits for what it needs (typed statuses)
+        l_.progress_.print("starting " + std::to_string(l_.n_ + 2) +
+                           " processes for every phase ...");
+        for (int j = 1; j <= l_.n_; ++j)
+          start("agent " + std::to_string(j),
+                agent_command(l_.agent_exe_, l_.options_, l_.domain_, j),
+                "agent" + std::to_string(j));
+        start("designer", designer_command(l_.designer_exe_, l_.options_, l_.domain_, l_.gains_),
+              "designer");
+        start_plant();  // it waits until every agent runs the phase's reference and gains
+      }
+      const auto setup = std::chrono::seconds(l_.options_.setup_timeout_s);
+      const auto version = static_cast<std::uint32_t>(spec.index + 1);
+      c.publish_references(spec.references, version, setup, guard);
+      c.wait_for_all([version](const dds::StatusSample& s) { return agent_ready(s, version); },
+                     "reference v" + std::to_string(version) + " and active gains", setup, guard);
+      l_.progress_.print(" running");
+      const auto t0 = Clock::now();
+      const nlohmann::json summary = wait_for_phase(spec, t0);
+      PhaseRun r;
+      const fs::path trace = l_.out_ / "phases" / (spec.tag() + ".trace.csv");
+      fs::rename(l_.out_ / "phases" / ("phase" + std::to_string(spec.index + 1) + ".trace.csv"),
+                 trace);
+      std::ofstream(l_.out_ / "phases" / (spec.tag() + ".plant.json")) << summary.dump() << "\n";
+      r.trace = read_trace_csv(trace);
+      r.plant_summary = summary;
+      r.wall_s = summary.contains("wall_s") ? summary["wall_s"].get<double>() : seconds_since(t0);
+      if (spec.index + 1 == specs_.size()) r.process_failures = finish();
+      for (int j = 1; j <= l_.n_; ++j) {
+        const auto i = static_cast<std::size_t>(j - 1);
+        const dds::StatusSample now = c.board().at(j);
+        r.agent_status.push_back(phase_counts(now, before[i]));
+        before[i] = now;
+      }
+      r.designer_versions = c.designer_versions();
+      l_.progress_.end_status("phase " + std::to_string(spec.index + 1) + "/" +
+                              std::to_string(spec.count) + " " + spec.name + ":");
+      l_.progress_.line(" done (" + format_number(spec.duration_s, 6) + " s simulated, " +
+                        format_fixed(seconds_since(t0), 1) + " s wall)");
+      runs.push_back(std::move(r));
+    }
+    return runs;
+  }
+
+ private:
+  std::chrono::milliseconds grace() const {
+    return std::chrono::milliseconds(l_.options_.stop_grace_ms);
+  }
+  void start(const std::string& name, const std::vector<std::string>& argv,
+             const std::string& log) {
+    nodes_.push_back(
+        std::make_unique<ChildProcess>(name, argv, l_.out_ / "logs" / ("run." + log + ".log")));
+  }
+  void start_plant() {
+    std::vector<std::string> argv = plant_command(l_.plant_exe_, l_.options_, l_.domain_,
+                                                  specs_.front().duration_s, trace_pattern_);
+    std::string durations;
+    for (const PhaseSpec& s : specs_)
+      durations += (durations.empty() ? "" : ",") + exact_number(s.duration_s);
+    // Each phase's wait for the agents is bounded by the launcher's own set-up timeout.
+    argv.insert(argv.end(), {"--phase-durations", durations, "--discovery-timeout-ms",
+                             std::to_string(std::int64_t{l_.options_.setup_timeout_s} * 1000)});
+    std::filesystem::remove(plant_json_);  // an earlier run's lines are not this run's phases
+    plant_ = std::make_unique<ChildProcess>("plant", argv, l_.out_ / "logs" / "run.plant.log",
+                                            plant_json_);
+  }
+  /// Waits until the plant printed phase `spec`'s summary line, watching Ctrl-C, the plant and
+  /// the other nodes, and updating the progress line. Throws if the plant ends first or reports
+  /// a failed phase.
+  nlohmann::json wait_for_phase(const PhaseSpec& spec, Clock::time_point t0) {
+    int updates = 0;
+    for (;;) {
+      const std::vector<nlohmann::json> lines = json_lines(plant_json_);
+      if (lines.size() > spec.index) {
+        const nlohmann::json& j = lines[spec.index];
+        if (j.value("exit_code", 0) != 0)
+          throw Error(ExitCode::kError, "the plant failed in phase " + spec.name + " (exit " +
+                                            std::to_string(j.value("exit_code", 0)) +
+                                            "); its log:\n" + plant_->log_tail());
+        return j;
+      }
+      if (const auto rc = plant_->wait_for(20ms))
+        throw Error(ExitCode::kError, "the plant ended (exit " + std::to_string(*rc) +
+                                          ") in phase " + spec.name + "; its log:\n" +
+                                          plant_->log_tail());
+      check_nodes();
+      l_.conductor_->poll();
+      const double elapsed = seconds_since(t0);
+      if (elapsed > 0.5 * (updates + 1)) {
+        l_.progress_.status(progress_line(progress_state(spec, elapsed)), 20);
+        ++updates;
+      }
+    }
+  }
+  ProgressState progress_state(const PhaseSpec& spec, double wall_s) const {
+    std::uint64_t tick = ~std::uint64_t{0};
+    for (int j = 1; j <= l_.n_; ++j)
+      tick = std::min(tick, l_.conductor_->board().has(j) ? l_.conductor_->board().at(j).last_tick
+                                                          : std::uint64_t{0});
+    const double done = static_cast<double>(tick) * spec.period_s;
+    const double total = spec.run_total_s > 0.0 ? spec.run_total_s : spec.duration_s;
+    return {spec.index + 1,         spec.count, spec.name, done, spec.duration_s,
+            spec.run_done_s + done, total,      wall_s};
+  }
+  /// After the last phase: the plant's exit, then the agents' and the designer's stop. Returns
+  /// the nodes that ended with an unexpected status.
+  int finish() {
+    int failures = 0;
+    const int plant_status = plant_->stop(grace());
+    if (plant_status != 0)
+      throw Error(ExitCode::kError, "the plant ended with status " + std::to_string(plant_status) +
+                                        "; its log:\n" + plant_->log_tail());
+    const std::vector<int> status = stop_together(nodes_, grace());
+    for (std::size_t i = 0; i < nodes_.size(); ++i) {
+      if (clean_stop(status[i])) continue;
+      l_.progress_.warn(nodes_[i]->name() + " ended with status " + std::to_string(status[i]) +
+                        "; its log:\n" + nodes_[i]->log_tail());
+      ++failures;
+    }
+    l_.conductor_->wait_quietly(agent_stopped, 2000ms);  // their last status, typed
+    return failures;
+  }
+  /// Throws Interrupted on Ctrl-C, jointnet::Error if an agent, the designer or the plant has
+  /// ended.
+  void check_nodes() {
+    l_.interruption_.check();
+    if (plant_)
+      if (const auto rc = plant_->poll())
+        throw Error(ExitCode::kError, "the plant ended (exit " + std::to_string(*rc) +
+                                          ") before its phase; its log:\n" + plant_->log_tail());
+    for (const auto& c : nodes_)
+      if (const auto rc = c->poll())
+        throw Error(ExitCode::kError, c->name() + " exited (status " + std::to_string(*rc) +
+                                          ") during the run; its log:\n" + c->log_tail());
+  }
+
+  Launcher& l_;
+  const std::vector<PhaseSpec>& specs_;
+  fs::path plant_json_, trace_pattern_;
+  std::vector<std::unique_ptr<ChildProcess>> nodes_;  ///< agents, then the designer
+  std::unique_ptr<ChildProcess> plant_;
+};
+
+std::vector<PhaseRun> Launcher::run_phases_once(const std::vector<PhaseSpec>& phases) {
+  if (phases.empty()) return {};
+  Persistent run(*this, phases);
+  return run.run();
 }
 
 PhaseRun Launcher::run_phase(const PhaseSpec& spec, const PhaseHooks& hooks) {

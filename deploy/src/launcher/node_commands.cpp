@@ -48,6 +48,26 @@ void check_fault_options(const LaunchOptions& o) {
 
 }  // namespace
 
+bool processes_once(const LaunchOptions& o, bool has_hooks) {
+  const bool fits = o.mode == "lockstep" && o.kill_agents.empty() && o.restart_agents.empty() &&
+                    !o.node_command && !has_hooks;
+  if (o.processes == "per-phase") return false;
+  if (o.processes == "once") {
+    if (!fits)
+      throw ConfigError(
+          "--processes once: only for a lockstep run without fault injection (--kill-agent, "
+          "--restart-agent), a deployment (--deploy) or a live swap (--swap-at); this run has " +
+          std::string(o.mode != "lockstep"                                  ? "--mode " + o.mode
+                      : !o.kill_agents.empty() || !o.restart_agents.empty() ? "fault injection"
+                      : o.node_command                                      ? "a deployment"
+                                       : "a live swap or another per-phase hook"));
+    return true;
+  }
+  if (o.processes != "auto")
+    throw ConfigError("--processes '" + o.processes + "': expected auto, once or per-phase");
+  return fits;
+}
+
 void validate(const LaunchOptions& o) {
   if (o.mode != "lockstep" && o.mode != "realtime")
     throw ConfigError("--mode '" + o.mode + "' must be lockstep or realtime");
@@ -61,6 +81,7 @@ void validate(const LaunchOptions& o) {
   check_impairment(o.impair_plant, "--impair-plant");
   node::check_realtime_options(o.nodes.realtime);
   check_fault_options(o);
+  processes_once(o, false);  // throws naming --processes when the run cannot have it
 }
 
 OnFault parse_on_fault(const std::string& text, const std::string& option) {

@@ -120,8 +120,19 @@ class Launcher {
   /// while the plant does.
   PhaseRun run_phase(const PhaseSpec& phase, const PhaseHooks& hooks = {});
 
+  /// Runs every phase of a lockstep run with one set of processes (issue 14, target 5): n
+  /// agents and the designer once, one plant that runs the phases as sessions from home (a new
+  /// session id each; jointnet-plant --phase-durations). Per phase: the references (version =
+  /// phase number), the wait until every agent runs them, the plant's phase; its trace and
+  /// summary are filed as run_phase files them (phases/<tag>.*). Logs: logs/run.<node>.log.
+  /// agent_status: the counters of refused samples are the phase's share (each agent's counts
+  /// at the phase's end minus those at the previous one's). Throws as run_phase; call only when
+  /// processes_once() says so.
+  std::vector<PhaseRun> run_phases_once(const std::vector<PhaseSpec>& phases);
+
  private:
   class Phase;
+  class Persistent;
   LaunchOptions options_;
   int n_;
   std::filesystem::path out_;

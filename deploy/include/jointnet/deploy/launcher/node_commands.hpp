@@ -47,6 +47,9 @@ struct LaunchOptions {
   /// How long a node may take to exit after SIGTERM before it gets SIGKILL (ms); a deployment
   /// whose nodes are containers sets more (podman's own exit, on a loaded host).
   int stop_grace_ms = 3000;
+  /// The phases' processes (issue 14): "once" (one set for every phase: lockstep only),
+  /// "per-phase" (fresh processes per phase) or "auto" (once where it fits; processes_once()).
+  std::string processes = "auto";
   /// The options every node shares, passed with NodeOptions::to_args(): `domain` (nullopt: the
   /// launcher picks one, see pick_domain), `qos_file` and `profile` (every node and the
   /// launcher's own participant), `qos_variant` and `realtime` (the agents and the plant: the
@@ -82,6 +85,11 @@ struct LaunchOptions {
 /// options (on_fault continue and fault injection need realtime). Throws ConfigError naming the
 /// option (--mode, --impair-agents, --rt-priority, --on-fault, --kill-agent, ...) and the value.
 void validate(const LaunchOptions& options);
+/// Whether a run's phases share one set of processes (Launcher::run_phases_once): processes
+/// "once" (refused with a ConfigError naming --processes unless the run is lockstep without
+/// fault injection, a deployment or `has_hooks`), "per-phase" (never), "auto" (the default: when
+/// it fits). Throws ConfigError on another value.
+bool processes_once(const LaunchOptions& options, bool has_hooks);
 /// The fault injection's joints against the robot's `num_joints`: throws ConfigError naming
 /// --kill-agent / --restart-agent and the value when a joint is above it.
 void validate_fault_joints(const LaunchOptions& options, int num_joints);
