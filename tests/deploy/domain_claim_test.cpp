@@ -77,6 +77,24 @@ TEST(DomainClaim, AReleasedClaimLeavesNoFileAndAStaleFileIsNoClaim) {
   EXPECT_FALSE(std::filesystem::exists(path(d)));
 }
 
+// What a SIGKILLed `jointnet run` leaves (its destructor never ran) is removed; a live claim stays.
+// Domain 63 (claimed by request; no run uses it by default).
+TEST(DomainClaim, AStaleClaimFileIsRemovedAndAHeldOneKept) {
+  constexpr int kDomain = 63;
+  const std::filesystem::path path = "/dev/shm/jointnet_domain_63.lock";
+  {
+    const DomainClaim held{std::optional<int>(kDomain)};
+    ASSERT_TRUE(std::filesystem::exists(path));
+    EXPECT_FALSE(jointnet::deploy::remove_stale_domain_claim(kDomain));
+    EXPECT_TRUE(std::filesystem::exists(path)) << "a held claim was removed";
+  }
+  std::ofstream(path).put('x');  // left by a killed run: unlocked
+  EXPECT_TRUE(jointnet::deploy::remove_stale_domain_claim(kDomain));
+  EXPECT_FALSE(std::filesystem::exists(path));
+  EXPECT_TRUE(jointnet::deploy::remove_stale_domain_claim(kDomain));  // none: nothing left
+  EXPECT_FALSE(std::filesystem::exists(path));
+}
+
 TEST(DomainClaim, AClaimEndsWithItsProcess) {
   unsetenv("JOINTNET_DOMAIN");
   int fds[2];

@@ -54,6 +54,9 @@ class ShmGuard : public ::testing::Test {
   void TearDown() override {
     for (const int p : made_) fs::remove(lock_file(p));
     clean_shm();
+    // The participant of domain 60 left the mutexes of the ports it could not take.
+    remove_dead_domain_shm(60);
+    remove_dead_domain_shm(61);
   }
   void dead(int port) {
     make_dead(port);
@@ -117,6 +120,50 @@ TEST_F(ShmGuard, AParticipantNeverTakesTheSharedMemoryPortsADeadProcessLeft) {
     EXPECT_EQ(std::count(ports.begin(), ports.end(), p), 0) << "took the dead port " << p;
     EXPECT_TRUE(fs::exists(lock_file(p))) << p;
   }
+}
+
+// What a SIGKILLed sender leaves (a port segment whose reader has gone, with its mutex, and no
+// lock file) is removed for the given domain only; a port a live process holds is kept.
+TEST_F(ShmGuard, RemovesTheDeadPortFilesOfItsDomainOnlyAndKeepsALiveOnesFiles) {
+  constexpr int kDomain = 61;
+  const int orphan = first_port(kDomain) + 203, stale = first_port(kDomain) + 204;
+  const int live = first_port(kDomain) + 205, mutex_only = first_port(kDomain) + 206;
+  const int other_domain = first_port(kDomain + 1) + 203;
+  const auto segment = [](int p) {
+    return fs::path("/dev/shm") / ("fastrtps_port" + std::to_string(p));
+  };
+  const auto mutex = [](int p) {
+    return fs::path("/dev/shm") / ("sem.fastrtps_port" + std::to_string(p) + "_mutex");
+  };
+  for (const int p : {orphan, stale, live, other_domain}) {
+    std::ofstream(segment(p)).put('\0');
+    std::ofstream(mutex(p)).put('\0');
+  }
+  std::ofstream(mutex(mutex_only)).put('\0');
+  dead(stale);
+  dead(live);
+  const int owner = ::open(lock_file(live).c_str(), O_RDONLY | O_CLOEXEC);
+  ASSERT_GE(owner, 0);
+  ASSERT_EQ(::flock(owner, LOCK_EX | LOCK_NB), 0);
+
+  EXPECT_EQ(remove_dead_domain_shm(kDomain), 2 + 3 + 1);
+  for (const int p : {orphan, stale, mutex_only}) {
+    EXPECT_FALSE(fs::exists(segment(p))) << p;
+    EXPECT_FALSE(fs::exists(mutex(p))) << p;
+    EXPECT_FALSE(fs::exists(lock_file(p))) << p;
+  }
+  for (const int p : {live, other_domain}) {
+    EXPECT_TRUE(fs::exists(segment(p))) << p;
+    EXPECT_TRUE(fs::exists(mutex(p))) << p;
+  }
+  EXPECT_TRUE(held(live));
+  ::close(owner);
+  for (const int p : {live, other_domain}) {
+    fs::remove(segment(p));
+    fs::remove(mutex(p));
+  }
+  EXPECT_EQ(remove_dead_domain_shm(kDomain), 1);  // live's lock file, dead now
+  EXPECT_EQ(remove_dead_domain_shm(kDomain), 0);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <regex>
 
 #include "cli_test_support.hpp"
+#include "domain_cleanup.hpp"
 #include "jointnet/deploy/analysis/trace.hpp"
 #include "jointnet/deploy/closed_loop/closed_loop.hpp"
 #include "jointnet/deploy/experiments/experiment.hpp"
@@ -199,6 +200,7 @@ TEST_F(DeployContainers, InterruptedMidRunLeavesNoPodContainerOrNetwork) {
 // A launcher killed without a chance to clean up (SIGKILL) leaves its Pods and network (and
 // perhaps nodes); `jointnet deploy down` removes them all.
 TEST_F(DeployContainers, DeployDownRemovesWhatAKilledLauncherLeft) {
+  const cli_test::DomainCleanup cleanup{87};  // the killed launcher's claim of domain 87
   const std::string name = "jnctc";
   const fs::path file = placement_named(name);
   const fs::path out = cli_test::fresh_dir("jointnet_containers", "sigkill");

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "cli_test_support.hpp"
+#include "domain_cleanup.hpp"
 #include "jointnet/deploy/analysis/trace.hpp"
 #include "jointnet/deploy/closed_loop/closed_loop.hpp"
 #include "jointnet/deploy/experiments/experiment.hpp"
@@ -185,6 +186,7 @@ TEST_F(DeployNetns, CtrlCMidRunLeavesNothing) {
 // A launcher killed without a chance to clean up (SIGKILL): its nodes die with it, and
 // `deploy down` removes the namespaces and stops the Discovery Server it left.
 TEST_F(DeployNetns, DownCleansUpAfterAKilledLauncher) {
+  const cli_test::DomainCleanup cleanup{41};  // the killed launcher's claim of domain 41
   const std::string name = "jntk";
   const fs::path file = placement_named(name);
   const fs::path out = cli_test::fresh_dir("jointnet_deploy", "sigkill");

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "cli_test_support.hpp"
+#include "domain_cleanup.hpp"
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
 #include "jointnet/dds/status_board.hpp"
@@ -206,6 +207,9 @@ TEST(JointnetRun, CtrlCStopsEveryProcess) {
 // A launcher that dies without cleaning up (SIGKILL, a crash) must not leave its nodes running
 // on the domain, where they would talk to the next run: they get SIGTERM with the launcher.
 TEST(JointnetRun, KilledLauncherLeavesNoNodeBehind) {
+  // Ends after the launcher object: its SHM ports and its claim of domain 195 (~DomainClaim never
+  // ran in the killed launcher).
+  const cli_test::DomainCleanup cleanup{195};
   const auto out = fresh_dir("sigkill");
   AgentWatch watch(195, 4);
   const auto launcher = start_run({"--mode", "lockstep", "--experiment", "step", "--duration", "30",

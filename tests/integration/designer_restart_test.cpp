@@ -24,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "domain_cleanup.hpp"
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
 #include "jointnet/deploy/launcher/process.hpp"
@@ -160,6 +161,8 @@ class DesignerRestart : public ::testing::Test {
     if (!HasFailure()) fs::remove_all(sets().dir);  // else kept: the nodes' logs
     dds::clean_shm();
   }
+  /// Ends after the test's processes: what the SIGKILLed designer left (issue 12).
+  const cli_test::DomainCleanup cleanup_{kDomain};
 };
 
 std::vector<std::string> designer_args() {

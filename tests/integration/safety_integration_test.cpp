@@ -21,6 +21,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "domain_cleanup.hpp"
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
 #include "jointnet/deploy/analysis/trace.hpp"
@@ -209,10 +210,22 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+/// The lines of /proc/<pid>/maps that map a Fast DDS shared-memory port ("(deleted)": a segment
+/// that no longer has a name, which its owner no longer reads).
+std::string shm_port_maps(pid_t pid) {
+  std::ifstream maps("/proc/" + std::to_string(pid) + "/maps");
+  std::string line, out;
+  while (std::getline(maps, line))
+    if (line.find("fastrtps_port") != std::string::npos) out += line + "\n";
+  return out;
+}
+
 class Safety : public ::testing::Test {
  protected:
   void SetUp() override { dds::clean_shm(); }
   void TearDown() override { dds::clean_shm(); }
+  /// Ends after each test's processes: what a killed agent or a stopped plant left (issue 12).
+  const cli_test::DomainCleanup cleanup_{20, 21, 22, 37};
 };
 
 TEST_F(Safety, ColdStartHoldsHomeAndAKilledAgentGoesSafeAndResumesBumplessly) {
@@ -408,11 +421,17 @@ TEST_F(Safety, DISABLED_AFrozenPlantReCreatesItsParticipantAndTheLoopResumes) {
       if (watch.take_wait(st, 1s)) stop_tick = st.value.tick;
     ASSERT_GE(stop_tick, 1500u) << plant->log();
   }
+  const std::string maps_before = shm_port_maps(plant->pid());
   ASSERT_EQ(::kill(plant->pid(), SIGSTOP), 0);
   std::this_thread::sleep_for(2s);  // the freeze itself (2 leases), not a wait for an event
   ASSERT_EQ(::kill(plant->pid(), SIGCONT), 0);
 
   EXPECT_TRUE(plant->wait_for_log("re-creating its DDS participant", 10s)) << plant->log();
+  // Printed if a joint never resumes: the plant's port mappings before the freeze and once the
+  // new participant has mapped its own (the rebuild takes milliseconds).
+  std::string plant_maps = shm_port_maps(plant->pid());
+  for (const auto until = Clock::now() + 2s; plant_maps == maps_before && Clock::now() < until;)
+    plant_maps = shm_port_maps(plant->pid());
   ASSERT_EQ(wait(*plant, 60s), 0) << plant->log();
 
   const auto s = nlohmann::json::parse(slurp(plant->stdout_path()));
@@ -435,9 +454,14 @@ TEST_F(Safety, DISABLED_AFrozenPlantReCreatesItsParticipantAndTheLoopResumes) {
       if (e["kind"] == "resumed" && safe_at != 0) resumed_at = tick;
     }
     EXPECT_GT(safe_at, 0u) << "joint " << i + 1 << ": " << drives["events"].dump();
-    EXPECT_GT(resumed_at, safe_at) << "joint " << i + 1 << ": " << drives["events"].dump()
-                                   << "\nagent " << i + 1 << "'s log:\n"
-                                   << agents[static_cast<std::size_t>(i)]->log();
+    EXPECT_GT(resumed_at, safe_at)
+        << "joint " << i + 1 << ": " << drives["events"].dump() << "\nagent " << i + 1
+        << "'s log:\n"
+        << agents[static_cast<std::size_t>(i)]->log() << "\nits shared-memory port mappings:\n"
+        << shm_port_maps(agents[static_cast<std::size_t>(i)]->pid())
+        << "the plant's before the freeze:\n"
+        << maps_before << "after the rebuild:\n"
+        << plant_maps;
     std::printf("[ frozen plant ] joint %d: safe from tick %llu, resumed at tick %llu\n", i + 1,
                 static_cast<unsigned long long>(safe_at),
                 static_cast<unsigned long long>(resumed_at));

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "cli_test_support.hpp"
+#include "domain_cleanup.hpp"
 
 namespace {
 
@@ -27,6 +28,7 @@ cli_test::CommandResult run(const std::string& args) {
 }
 
 TEST(SafetyRun, KilledAndRestartedAgentResumesBumplesslyAndTheOtherJointsPassTheirChecks) {
+  const cli_test::DomainCleanup cleanup{23};  // what the killed agent left
   const auto out = cli_test::fresh_dir("jointnet_safety_run", "kill");
   // The step experiment: every joint holds home for 2 s (the cold start), then steps; agent 2 is
   // killed 3 s after the plant started and a fresh one started 0.3 s later (10 s: the others
@@ -72,6 +74,7 @@ TEST(SafetyRun, KilledAndRestartedAgentResumesBumplesslyAndTheOtherJointsPassThe
 }
 
 TEST(SafetyRun, BadFaultOptionsAreRefusedNamingTheOptionAndTheValue) {
+  const cli_test::DomainCleanup cleanup{24};
   const auto out = cli_test::fresh_dir("jointnet_safety_run", "bad");
   const std::string tail = " --domain 24 --no-plots --out " + (out / "o").string();
   const struct {
@@ -106,6 +109,7 @@ TEST(SafetyRun, BadFaultOptionsAreRefusedNamingTheOptionAndTheValue) {
 // drive watchdog and the safe law it ran with. Lockstep: the pass-through is what is tested, and
 // a lockstep run's checks do not depend on the machine's load.
 TEST(SafetyRun, WatchdogAndSafeLawOptionsReachThePlant) {
+  const cli_test::DomainCleanup cleanup{34};
   const auto out = cli_test::fresh_dir("jointnet_safety_run", "watchdog");
   const auto r =
       run("run --mode lockstep --experiment step --duration 3 --domain 34 --no-plots "

@@ -23,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "domain_cleanup.hpp"
 #include "jointnet/dds/participant.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
 #include "jointnet/deploy/analysis/trace.hpp"
@@ -137,6 +138,8 @@ class Swap : public ::testing::Test {
     dds::clean_shm();
   }
   void TearDown() override { dds::clean_shm(); }
+  /// Ends after each test's processes: what the SIGKILLed agent 2 left (issue 12).
+  const cli_test::DomainCleanup cleanup_{200, 201, 202, 203, 204, 205, 206, 207, 208, 209};
 };
 
 TEST_F(Swap, LockstepEveryJointSwitchesAtTheSameTickAndBumplessKeepsTheVoltageContinuous) {

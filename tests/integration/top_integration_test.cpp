@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cli_test_support.hpp"
+#include "domain_cleanup.hpp"
 #include "jointnet/dds/shm_cleanup.hpp"
 #include "jointnet/deploy/analysis/trace.hpp"
 #include "jointnet/deploy/launcher/process.hpp"
@@ -33,6 +34,8 @@ struct Range {
 };
 
 TEST(Top, ShowsARunningSystemInATerminalAndAsJsonAsItsTraceHasIt) {
+  // Declared first: ends after the run, when the tmux server (and the `top` it ran) is gone.
+  const cli_test::DomainCleanup cleanup{74};
   jointnet::dds::clean_shm();
   const fs::path out = cli_test::fresh_dir("jointnet_top", "run");
   fs::create_directories(out);

@@ -52,6 +52,13 @@ void release_domain_claim(int domain, int fd) noexcept {
   ::close(fd);
 }
 
+bool remove_stale_domain_claim(int domain) noexcept {
+  const int fd = try_claim_domain(domain);
+  if (fd < 0) return false;
+  release_domain_claim(domain, fd);
+  return true;
+}
+
 DomainClaim::DomainClaim(std::optional<int> requested) {
   if (requested || std::getenv("JOINTNET_DOMAIN") != nullptr) {
     source_ = requested ? "--domain" : "$JOINTNET_DOMAIN";

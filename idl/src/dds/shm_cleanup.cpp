@@ -4,8 +4,10 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <iterator>
 #include <string>
 #include <system_error>
 
@@ -45,6 +47,46 @@ DeadShmPortGuard::DeadShmPortGuard(int domain) noexcept {
 
 DeadShmPortGuard::~DeadShmPortGuard() {
   for (const int fd : fds_) ::close(fd);  // releases the lock; the file stays (still dead)
+}
+
+namespace {
+
+/// Opens `path` and takes its flock without waiting: the descriptor, -1 when the file does not
+/// exist, -2 when a live process holds a lock on it (exclusive or shared).
+int lock_if_dead(const std::string& path) noexcept {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return -1;
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd);
+    return -2;
+  }
+  return fd;
+}
+
+}  // namespace
+
+int remove_dead_domain_shm(int domain) noexcept {
+  if (domain < 0 || domain > 232) return 0;
+  const int first = 7400 + 250 * domain;
+  int removed = 0;
+  for (int port = first; port < first + 250; ++port) {
+    const std::string base = "/dev/shm/fastrtps_port" + std::to_string(port);
+    const std::string names[] = {base, base + "_el", base + "_sl",
+                                 "/dev/shm/sem.fastrtps_port" + std::to_string(port) + "_mutex"};
+    std::error_code ec;
+    if (std::none_of(std::begin(names), std::end(names),
+                     [&](const std::string& n) { return std::filesystem::exists(n, ec); }))
+      continue;
+    const int el = lock_if_dead(names[1]);
+    const int sl = el == -2 ? -1 : lock_if_dead(names[2]);
+    if (el != -2 && sl != -2) {  // no live owner: remove the port's files, its locks held
+      for (const std::string& n : names)
+        if (::unlink(n.c_str()) == 0) ++removed;
+    }
+    if (el >= 0) ::close(el);
+    if (sl >= 0) ::close(sl);
+  }
+  return removed;
 }
 
 int count_shm_files() noexcept {

@@ -37,6 +37,19 @@ class DeadShmPortGuard {
   std::vector<int> ports_;
 };
 
+/// Removes the shared-memory port files of DDS domain `domain` (ports 7400 + 250 d .. + 249)
+/// that no live process holds: for each such port, `fastrtps_port<N>` (the segment),
+/// `fastrtps_port<N>_el` / `_sl` (its exclusive / shared reader lock) and
+/// `sem.fastrtps_port<N>_mutex`. A port whose `_el` or `_sl` file a live process locks is kept;
+/// the locks are held while the port's files are removed. Why (issue 12): Fast DDS 2.9 removes a
+/// port's segment only when the last process that opened it closes it, so when a sender is
+/// SIGKILLed the segment (and its mutex) stays after its reader has gone and removed its `_el`
+/// lock, and clean_shm(), which looks only at lock files, never removes it. Only for a caller that
+/// owns the domain (a test's own domain, after its processes are gone): a participant of another
+/// process created meanwhile on the same domain could lose a port. Returns the number of files
+/// removed. Never throws.
+int remove_dead_domain_shm(int domain) noexcept;
+
 /// Number of /dev/shm entries whose name starts with "fastrtps_" (for tests that check cleanup).
 int count_shm_files() noexcept;
 

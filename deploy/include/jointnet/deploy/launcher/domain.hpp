@@ -55,4 +55,9 @@ int try_claim_domain(int domain) noexcept;
 /// `fd` (which releases the lock).
 void release_domain_claim(int domain, int fd) noexcept;
 
+/// Removes the claim file of `domain` that a killed run left (`jointnet run` SIGKILLed never runs
+/// ~DomainClaim), when no process holds it: claims it, then releases the claim. A held claim is
+/// left alone. True if no claim file of `domain` is left. Never throws.
+bool remove_stale_domain_claim(int domain) noexcept;
+
 }  // namespace jointnet::deploy
