@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <vector>
 
 #include "jointnet/designer/errors.hpp"
 #include "jointnet/designer/riccati.hpp"
@@ -59,6 +60,41 @@ std::vector<ClosedLoopMode> closed_loop_modes(const AugmentedModel& model,
     return a.frequency_hz < b.frequency_hz;
   });
   return modes;
+}
+
+Eigen::VectorXd step_settling_time_s(const AugmentedModel& model, const Eigen::MatrixXd& K,
+                                     double tolerance, double horizon_s) {
+  check_gain(model, K);
+  if (!(tolerance > 0.0 && tolerance < 1.0))
+    throw ConfigError("settling tolerance must be in (0, 1), got " + std::to_string(tolerance));
+  if (!(horizon_s > 0.0 && std::isfinite(horizon_s)))
+    throw ConfigError("settling horizon must be > 0 s, got " + std::to_string(horizon_s));
+  if (spectral_radius(model, K) >= 1.0)
+    throw InfeasibleError("the closed loop A - BK is not stable: no settling time");
+  const int n = model.num_joints;
+  const double T = model.period_s;
+  const Eigen::MatrixXd Acl = model.A - model.B * K;
+  // Final values of every joint's q for every joint's unit step: (I − Acl) x∞ = B_r.
+  const Eigen::MatrixXd I_minus_Acl = -(model.A_minus_I - model.B * K);
+  const Eigen::MatrixXd x_inf = I_minus_Acl.partialPivLu().solve(model.Br);
+  const auto steps = static_cast<long long>(std::ceil(horizon_s / T));
+  // Every joint's step at once: column i of X is the state after a step of r_i alone.
+  Eigen::MatrixXd X = Eigen::MatrixXd::Zero(model.num_states(), n);
+  std::vector<long long> last_out(static_cast<std::size_t>(n), 0);  // k = 0: q = 0 is outside
+  for (long long k = 1; k <= steps; ++k) {
+    X = Acl * X + model.Br;
+    for (int i = 0; i < n; ++i) {
+      const int qi = per_joint_index(i, 0);
+      if (std::abs(X(qi, i) - x_inf(qi, i)) > tolerance * std::abs(x_inf(qi, i)))
+        last_out[static_cast<std::size_t>(i)] = k;
+    }
+  }
+  Eigen::VectorXd out(n);
+  for (int i = 0; i < n; ++i) {
+    const long long k = last_out[static_cast<std::size_t>(i)];
+    out(i) = k == steps ? std::numeric_limits<double>::quiet_NaN() : static_cast<double>(k + 1) * T;
+  }
+  return out;
 }
 
 Eigen::VectorXd reference_bandwidth_hz(const AugmentedModel& model, const Eigen::MatrixXd& K) {

@@ -11,8 +11,10 @@
 
 #include <gtest/gtest.h>
 
+#include "jointnet/deploy/analysis/metrics.hpp"
 #include "jointnet/deploy/analysis/trace.hpp"
 #include "jointnet/deploy/closed_loop/closed_loop.hpp"
+#include "jointnet/designer/analysis.hpp"
 #include "jointnet/plant/errors.hpp"
 #include "jointnet/plant/linearization.hpp"
 #include "runtime_test_support.hpp"
@@ -279,6 +281,54 @@ TEST(RuntimeClosedLoop, NonlinearStepStaysWithinTwoPercentOfTheLinearPrediction)
         "[ step %s ] max |q_nl - q_lin| = %.3e rad = %.3f%% of the step; max |u| = %.2f V\n",
         j < 0 ? "all" : std::to_string(j + 1).c_str(), worst, 100.0 * worst / step, max_u);
   }
+}
+
+// The settling time the run's step-window warning is based on (designer::step_settling_time_s,
+// on the linear model) is the nonlinear loop's own: each joint's 10° step in the in-process loop,
+// judged by the run's own step_metrics over a long window, settles within 10 % of it.
+TEST(RuntimeClosedLoop, TheDesignedSettlingTimeIsTheNonlinearLoopsOwn) {
+  const auto& d = arm_design();
+  const plant::RobotModel& robot = arm();
+  const int n = robot.num_joints();
+  const double T = robot.sample_period_s();
+  const Eigen::VectorXd designed = designer::step_settling_time_s(d.model, d.design.K);
+  const plant::Equilibrium eq = plant::linearize_at_home(robot).equilibrium;
+  std::vector<double> z0(static_cast<std::size_t>(n)), offsets(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {  // start at home, holding it (as in the test above)
+    const auto& k = d.gains[static_cast<std::size_t>(i)].k;
+    double k4x = 0.0;
+    for (int c = 0; c < 4; ++c) k4x += k[static_cast<std::size_t>(c)] * eq.x[c * n + i];
+    z0[static_cast<std::size_t>(i)] = -(eq.u[i] + k4x) / k[4];
+    offsets[static_cast<std::size_t>(i)] = eq.x[2 * n + i];
+  }
+  const double step = 10.0 * kDeg;
+  const std::uint64_t ticks = 6000, start = 100;
+  for (int j = 0; j < n; ++j) {
+    const auto refs = step_references(n, j, step, start, T, offsets);
+    deploy::ClosedLoopOptions o;
+    o.ticks = ticks;
+    o.plant.ideal_sensors = true;
+    o.initial_integrator = z0;
+    const Trace nl = deploy::run_closed_loop_in_process(robot, d.gains, refs, o);
+    std::vector<double> t, y, u;
+    for (std::size_t k = 0; k < ticks; ++k) {
+      t.push_back(nl.time_s[k]);
+      y.push_back(nl.q(k, j));
+      u.push_back(nl.u(static_cast<Eigen::Index>(k), j));
+    }
+    const deploy::StepMetrics m =
+        deploy::step_metrics(t, y, u, static_cast<double>(start) * T, y[start - 1], step);
+    ASSERT_TRUE(m.settled) << "joint " << j + 1;
+    ASSERT_TRUE(std::isfinite(designed(j))) << "joint " << j + 1;
+    EXPECT_NEAR(m.settling_time_s, designed(j), 0.1 * designed(j)) << "joint " << j + 1;
+    std::printf("[ settling ] joint %d: designed %.3f s, nonlinear loop %.3f s\n", j + 1,
+                designed(j), m.settling_time_s);
+  }
+  // Bad arguments are refused; a horizon too short to settle gives NaN.
+  EXPECT_THROW(designer::step_settling_time_s(d.model, d.design.K, 0.0), plant::ConfigError);
+  EXPECT_THROW(designer::step_settling_time_s(d.model, d.design.K, 0.02, -1.0), plant::ConfigError);
+  EXPECT_TRUE(
+      designer::step_settling_time_s(d.model, d.design.K, 0.02, 0.05).array().isNaN().all());
 }
 
 // --- the realtime sample split (SampleIntegrator) ---------------------------------------------

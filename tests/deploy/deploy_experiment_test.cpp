@@ -126,4 +126,32 @@ TEST(CustomExperiment, Rejections) {
 }
 
 }  // namespace
+// `jointnet run --experiment step --duration 3` (issue 12): a 1 s step window for a joint that
+// settles in 0.92 s by its design fails `settled` in a third to a half of realtime runs; the run
+// warns, naming the option, its value and the duration that would do.
+TEST(ShortStepWindows, AWindowTooShortForTheDesignedSettlingTimeIsNamedWithTheDurationNeeded) {
+  const std::vector<double> settling = {0.5, 0.92, 0.3, std::nan("")};  // joint 4: no figure
+  const auto three = make_experiment("step", 4, 1e-3, 3.0);
+  const auto short_windows = short_step_windows(three, settling);
+  ASSERT_EQ(short_windows.size(), 1u);  // joints 1 (needs 0.72 s) and 3 fit; 4 has no figure
+  EXPECT_EQ(short_windows[0].joint, 2);
+  EXPECT_DOUBLE_EQ(short_windows[0].window_s, 1.0);
+  EXPECT_NEAR(short_windows[0].needed_window_s, kStepWindowMargin * 0.92 / 0.9, 1e-12);
+  const std::string w = describe_short_step_windows(short_windows, "--duration 3", true);
+  EXPECT_THAT(w, HasSubstr("--duration 3: the step window of phase step is 1 s"));
+  EXPECT_THAT(w, HasSubstr("joint 2 settles (2 %) in 0.92 s"));
+  // kSettleS + 1.3 * 0.92 / 0.9 = 3.33 s, rounded up to half a second.
+  EXPECT_THAT(w, HasSubstr("give --duration 3.5 or more"));
+  // Long enough: nothing to say.
+  EXPECT_TRUE(short_step_windows(make_experiment("step", 4, 1e-3, 3.5), settling).empty());
+  EXPECT_TRUE(short_step_windows(make_experiment("step", 4, 1e-3), settling).empty());
+  // Sine windows are not step windows; a file names its own window.
+  EXPECT_TRUE(short_step_windows(make_experiment("sine", 4, 1e-3, 3.0), settling).empty());
+  EXPECT_THAT(describe_short_step_windows(short_windows, "exp.yaml", false),
+              HasSubstr("exp.yaml: the step window of phase step is 1 s"));
+  EXPECT_THAT(describe_short_step_windows(short_windows, "exp.yaml", false),
+              HasSubstr("make the window at least 1.33 s long"));
+  EXPECT_EQ(describe_short_step_windows({}, "--duration 3", true), "");
+}
+
 }  // namespace jointnet::deploy

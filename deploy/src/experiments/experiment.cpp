@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "jointnet/error.hpp"
@@ -114,6 +115,50 @@ Experiment make_experiment(const std::string& name, int n, double T, double dura
                       "' (expected paper, step, sine or a .yaml file)");
   }
   return e;
+}
+
+std::vector<ShortStepWindow> short_step_windows(const Experiment& e,
+                                                const std::vector<double>& settling_s) {
+  std::vector<ShortStepWindow> out;
+  for (const Phase& p : e.phases)
+    for (const AnalysisWindow& w : p.windows) {
+      if (w.kind != AnalysisWindow::Kind::kStep || w.joint < 1 ||
+          w.joint > static_cast<int>(settling_s.size()))
+        continue;
+      const double ts = settling_s[static_cast<std::size_t>(w.joint - 1)];
+      if (!std::isfinite(ts)) continue;
+      const double needed = kStepWindowMargin * ts / 0.9;
+      if (w.to_s - w.from_s < needed)
+        out.push_back({p.name, w.joint, w.to_s - w.from_s, ts, needed});
+    }
+  return out;
+}
+
+std::string describe_short_step_windows(const std::vector<ShortStepWindow>& short_windows,
+                                        const std::string& source, bool duration_option) {
+  if (short_windows.empty()) return "";
+  const auto worst = std::max_element(
+      short_windows.begin(), short_windows.end(), [](const auto& a, const auto& b) {
+        return a.needed_window_s - a.window_s < b.needed_window_s - b.window_s;
+      });
+  const auto fmt = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.3g", v);
+    return std::string(b);
+  };
+  std::string s = source + ": the step window of phase " + worst->phase + " is " +
+                  fmt(worst->window_s) + " s, but joint " + std::to_string(worst->joint) +
+                  " settles (2 %) in " + fmt(worst->settling_s) +
+                  " s by its design, and `settled` judges the window's last 10 %, where the "
+                  "joint is still settling: the check fails or passes by chance";
+  if (duration_option) {
+    // The built-in phases step after kSettleS: the whole phase must be that much longer.
+    const double d = std::ceil(2.0 * (kSettleS + worst->needed_window_s)) / 2.0;
+    s += "; give --duration " + fmt(d) + " or more";
+  } else {
+    s += "; make the window at least " + fmt(worst->needed_window_s) + " s long";
+  }
+  return s;
 }
 
 namespace {

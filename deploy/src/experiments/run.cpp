@@ -9,6 +9,8 @@
 
 #include "jointnet/deploy/launcher/plot.hpp"
 #include "jointnet/deploy/launcher/progress.hpp"
+#include "jointnet/designer/analysis.hpp"
+#include "jointnet/designer/design.hpp"
 #include "jointnet/designer/gain_source.hpp"
 #include "jointnet/designer/gains_file.hpp"
 #include "jointnet/error.hpp"
@@ -64,6 +66,31 @@ Phases run_phases(const RunOptions& o, const LaunchOptions& launch, const Experi
                            std::move(run.designer_versions), std::move(run.faults)});
   }
   return out;
+}
+
+/// The warning for step windows too short for the gains' designed settling times (empty: none,
+/// or the gains have no settling time on the linear model, e.g. an unstable set: the run's own
+/// checks report that).
+std::string short_step_window_warning(const RunOptions& o, const Experiment& exp,
+                                      const plant::RobotModel& model,
+                                      const designer::GainSet& gains) {
+  std::vector<double> settling;
+  try {
+    designer::DesignWeights w = designer::load_design_weights(o.launch.robot, model.num_joints());
+    w.integrator = gains.integrator_on == "link_position" ? designer::IntegratorOn::kLinkPosition
+                                                          : designer::IntegratorOn::kMotorPosition;
+    const Eigen::VectorXd ts = designer::step_settling_time_s(
+        designer::augmented_model_for(model, w), designer::gains_to_matrix(gains));
+    settling.assign(ts.data(), ts.data() + ts.size());
+  } catch (const std::exception&) {
+    return "";
+  }
+  const bool file = ends_with(o.experiment, ".yaml");
+  const std::string source =
+      file ? o.experiment
+           : "--duration " +
+                 (o.duration_s > 0.0 ? format_number(o.duration_s, 6) : std::string("(default)"));
+  return describe_short_step_windows(short_step_windows(exp, settling), source, !file);
 }
 
 }  // namespace
@@ -127,12 +154,14 @@ RunOutcome run_experiment(const RunOptions& o, Interruption* interruption) {
   // Gains: designed here once, before any DDS thread exists (CSDP runs in a forked child), or
   // validated from the user's file; every phase's designer process publishes this file.
   const fs::path gains_path = o.out / "gains.yaml";
-  designer::write_gains_yaml(
-      gains_path,
-      designer::gain_set_for(model, launch.robot, {o.gains, "", o.design_set, o.design}));
+  const designer::GainSet gain_set =
+      designer::gain_set_for(model, launch.robot, {o.gains, "", o.design_set, o.design});
+  designer::write_gains_yaml(gains_path, gain_set);
   if (o.gains.empty())
     progress.line("designed decentralized gains (" + design_text(o.design) +
                   "): " + gains_path.string());
+  const std::string short_windows = short_step_window_warning(o, exp, model, gain_set);
+  if (!short_windows.empty()) progress.warn(short_windows);
 
   std::optional<Interruption> own;
   Interruption& stop = interruption ? *interruption : own.emplace();

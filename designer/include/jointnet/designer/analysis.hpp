@@ -32,6 +32,16 @@ std::vector<ClosedLoopMode> closed_loop_modes(const AugmentedModel& model,
 /// |G_ii(1)|/√2, on the discrete model. NaN if the gain never falls that far below Nyquist.
 Eigen::VectorXd reference_bandwidth_hz(const AugmentedModel& model, const Eigen::MatrixXd& K);
 
+/// The designed settling time (s) of each joint: after a unit step of reference r_i alone at
+/// k = 0, on the discrete linear closed loop x(k+1) = (A − BK) x(k) + B_r r (per-joint order,
+/// from x = 0), the time from the step until the link position q_i stays within ±`tolerance` of
+/// the change to its final value q_i(∞) = C_i (I − A + BK)⁻¹ B_r e_i (the classical 2 % settling
+/// time with the default). K n×5n; tolerance in (0, 1); horizon_s > 0 the longest time simulated.
+/// NaN for a joint that has not settled within horizon_s. Throws ConfigError on a bad K, tolerance
+/// or horizon, InfeasibleError if A − BK is not stable.
+Eigen::VectorXd step_settling_time_s(const AugmentedModel& model, const Eigen::MatrixXd& K,
+                                     double tolerance = 0.02, double horizon_s = 30.0);
+
 /// Everything reported with a design.
 struct DesignAnalysis {
   double h2_cost = 0.0;          ///< of this gain

@@ -59,6 +59,35 @@ struct Experiment {
 Experiment make_experiment(const std::string& name, int num_joints, double period_s,
                            double duration_s = 0.0, double amplitude_rad = kPaperAmplitudeRad);
 
+/// The `settled` check of a step window (step_metrics) wants the response inside its ±2 % band over
+/// the window's last 10 %. A joint whose designed settling time is t_s passes it reliably only in
+/// a window of at least kStepWindowMargin · t_s / 0.9: a realtime run's jitter and the arm's
+/// nonlinearity move the real settling instant by a fraction of t_s.
+inline constexpr double kStepWindowMargin = 1.3;
+
+/// One step window too short for its joint's designed settling time.
+struct ShortStepWindow {
+  std::string phase;
+  int joint = 1;
+  double window_s = 0.0;         ///< to_s − from_s
+  double settling_s = 0.0;       ///< the design's settling time of the joint
+  double needed_window_s = 0.0;  ///< kStepWindowMargin · settling_s / 0.9
+};
+
+/// The step windows of `e` shorter than their joint's designed settling time needs
+/// (`settling_s`: one per joint, s; designer::step_settling_time_s; a NaN joint is skipped).
+std::vector<ShortStepWindow> short_step_windows(const Experiment& e,
+                                                const std::vector<double>& settling_s);
+
+/// One line for people about the shortest of `short` (non-empty), naming where the window comes
+/// from (`source`: "--duration 3" or the experiment file) and, for a built-in experiment
+/// (`duration_option`), the --duration that would do: e.g. "--duration 3: the step window
+/// of phase step is 1 s, but joint 2 settles (2 %) in 1.48 s by its design, and `settled` judges
+/// the window's last 10 %, where the joint is still settling: the check fails or passes by
+/// chance; give --duration 4.5 or more". Empty for no window.
+std::string describe_short_step_windows(const std::vector<ShortStepWindow>& short_windows,
+                                        const std::string& source, bool duration_option);
+
 /// Loads a custom experiment; throws ConfigError naming the file, field and value on bad
 /// input (unknown fields or kinds, a joint out of range, non-finite numbers, windows outside the
 /// phase, a sine without a frequency, ...).
