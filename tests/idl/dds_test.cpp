@@ -445,6 +445,63 @@ TEST_F(DdsTest, AForgedJointIdOnAJointsTopicIsDeliveredButCountsNoDeadlineMiss) 
   EXPECT_GT(r.health().last_deadline_miss_ns, 0);
 }
 
+/// Sends `forged` samples with joint ids 2..forged+1 on joint 1's topic of Traits from a peer that
+/// stays alive, then the real joint 1's samples from another: true if the fresh reader got a real
+/// one within 3 s. Domain 64.
+template <class Traits>
+bool real_joint_heard_after_a_forged_flood(int forged, int* forged_taken) {
+  Participant hostile({"jointnet-test-forger", 64, "", kDefaultParticipantProfile});
+  Participant real({"jointnet-test-real", 64, "", kDefaultParticipantProfile});
+  Participant sub({"jointnet-test-reader", 64, "", kDefaultParticipantProfile});
+  Reader<Traits> r(sub, JointTopic{1}, nullptr, Traits::kReaderProfile, 256);
+  Writer<Traits> f(hostile, JointTopic{1});
+  EXPECT_TRUE(f.wait_for_matched(1, 10s));
+  EXPECT_TRUE(r.wait_for_matched(1, 10s));
+  typename Traits::Value v{};
+  Received<typename Traits::Value> got;
+  *forged_taken = 0;
+  for (int id = 2; id < 2 + forged; ++id) {
+    v.joint_id = static_cast<std::uint16_t>(id);
+    (void)f.write(v);  // a refusal is the forger's problem
+  }
+  // Every forged sample has reached the reader (or 2 s): the real one comes after them all.
+  const auto until = std::chrono::steady_clock::now() + 2s;
+  while (*forged_taken < forged && std::chrono::steady_clock::now() < until)
+    if (r.take_wait(got, 50ms)) ++*forged_taken;
+  Writer<Traits> w(real, JointTopic{1});
+  EXPECT_TRUE(w.wait_for_matched(1, 10s));
+  EXPECT_TRUE(r.wait_for_matched(2, 10s));
+  v.joint_id = 1;
+  const auto deadline = std::chrono::steady_clock::now() + 3s;
+  while (std::chrono::steady_clock::now() < deadline) {
+    EXPECT_TRUE(w.write(v));
+    while (r.take(got))
+      if (got.value.joint_id == 1) return true;
+    std::this_thread::sleep_for(1ms);
+  }
+  return false;
+}
+
+// Fast DDS's default resource limits give a keyed reader 10 instances: forged joint ids on a
+// joint's topic, sent to a fresh reader before the real joint's first sample, must not fill them
+// and deny the real joint (issue 12). 20 forged ids from a peer that stays alive, on the topics an
+// agent and the plant read (domain 64).
+TEST_F(DdsTest, AFloodOfForgedJointIdsNeverLocksTheRealJointOut) {
+  constexpr int kForged = 20;
+  int taken = 0;
+  EXPECT_TRUE(real_joint_heard_after_a_forged_flood<CommandTopic>(kForged, &taken)) << "command";
+  std::printf("[ forged flood ] command: %d of %d forged samples delivered\n", taken, kForged);
+  EXPECT_TRUE(real_joint_heard_after_a_forged_flood<StateTopic>(kForged, &taken)) << "state";
+  std::printf("[ forged flood ] state: %d of %d forged samples delivered\n", taken, kForged);
+  EXPECT_TRUE(real_joint_heard_after_a_forged_flood<GainsTopic>(kForged, &taken)) << "gains";
+  std::printf("[ forged flood ] gains: %d of %d forged samples delivered\n", taken, kForged);
+  EXPECT_TRUE(real_joint_heard_after_a_forged_flood<ReferenceTopic>(kForged, &taken))
+      << "reference";
+  std::printf("[ forged flood ] reference: %d of %d forged samples delivered\n", taken, kForged);
+  EXPECT_TRUE(real_joint_heard_after_a_forged_flood<StatusTopic>(kForged, &taken)) << "status";
+  std::printf("[ forged flood ] status: %d of %d forged samples delivered\n", taken, kForged);
+}
+
 TEST_F(DdsTest, GainsAreTransientLocalForLateReaders) {
   Participant pub({"jointnet-test-designer", 163, "", kDefaultParticipantProfile});
   JointWriters<GainsTopic> w(pub, 2);

@@ -109,6 +109,21 @@ template <class Traits>
 inline constexpr bool kLoopTopic =
     std::is_base_of_v<StateTopic, Traits> || std::is_base_of_v<CommandTopic, Traits>;
 
+/// The types keyed by joint id that travel on each joint's own topic (jointnet/j<i>/...): state,
+/// command, gains, reference and agent status. Registered without their key (one DDS instance per
+/// reader): the topic already names the joint, and with the key a peer writing forged joint ids
+/// on a joint's topic made a reader instance per id until Fast DDS's default limit of 10 instances
+/// per reader was full, after which the real joint's samples were refused for as long as the peer
+/// lived (issue 12). Unkeyed, a forged sample arrives like any other and the node refuses and
+/// counts it. The cost: one instance means one deadline, which a forger's samples also meet (the
+/// plant's drive watchdog, fed only by accepted commands, is not affected). Every participant
+/// registers them so, so all sides agree on the topic kind (NO_KEY) and match.
+template <class Traits>
+inline constexpr bool kJointKeyedTopic =
+    std::is_base_of_v<StateTopic, Traits> || std::is_base_of_v<CommandTopic, Traits> ||
+    std::is_base_of_v<GainsTopic, Traits> || std::is_base_of_v<ReferenceTopic, Traits> ||
+    std::is_base_of_v<StatusTopic, Traits>;
+
 /// Wakes a node's loop thread. notify() is called from DDS listener threads; the loop waits for a
 /// generation change with a deadline (so it can also do periodic work).
 class Notifier {
@@ -195,13 +210,13 @@ class Participant {
         [] {
           return static_cast<eprosima::fastdds::dds::TopicDataType*>(new typename Traits::PubSub());
         },
-        kLoopTopic<Traits> && loop_unkeyed_);
+        kJointKeyedTopic<Traits> || (kLoopTopic<Traits> && loop_unkeyed_));
   }
   eprosima::fastdds::dds::Publisher* publisher() noexcept { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() noexcept { return subscriber_; }
 
  private:
-  /// `unkeyed`: register the type without its key (see loop_unkeyed_).
+  /// `unkeyed`: register the type without its key (kJointKeyedTopic, loop_unkeyed_).
   eprosima::fastdds::dds::Topic* topic_impl(const std::string& name,
                                             eprosima::fastdds::dds::TopicDataType* (*make)(),
                                             bool unkeyed = false);
