@@ -152,10 +152,14 @@ std::uint64_t TickScheduler::begin_tick(std::int64_t now_ns) noexcept {
 
 void TickScheduler::event(DriveEvent::Kind kind, std::size_t i, std::int64_t at_ns,
                           double u) noexcept {
-  if (n_events_ >= events_.size()) {
+  // Deadline misses fill at most half of the buffer: on a loaded machine they come by the hundred
+  // and would otherwise push the safe and resumed events, which say what the drive did, out.
+  const bool miss = kind == DriveEvent::Kind::kDeadlineMissed;
+  if (n_events_ >= events_.size() || (miss && n_miss_events_ >= kMaxDeadlineMissEvents)) {
     ++c_.drive_events_dropped;
     return;
   }
+  if (miss) ++n_miss_events_;
   DriveEvent& e = events_[n_events_++];
   e.kind = kind;
   e.joint = static_cast<std::uint16_t>(i + 1);

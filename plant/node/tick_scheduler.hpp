@@ -174,6 +174,8 @@ class TickScheduler {
  public:
   /// Drive events kept for the summary (further ones are counted in drive_events_dropped).
   static constexpr std::size_t kMaxDriveEvents = 256;
+  /// Of which deadline misses at most (the rest is kept for safe, resumed and writer-lost events).
+  static constexpr std::size_t kMaxDeadlineMissEvents = kMaxDriveEvents / 2;
 
   /// Allocates every buffer of the run. Throws jointnet::ConfigError naming the field when joints,
   /// ticks, period_ns, a timeout or the watchdog is not > 0, KDM is negative or not finite, or
@@ -301,6 +303,7 @@ class TickScheduler {
   std::vector<bool> missed_reported_;  // per joint: a deadline event since the last command
   std::vector<DriveEvent> events_;     // kMaxDriveEvents, preallocated
   std::size_t n_events_ = 0;
+  std::size_t n_miss_events_ = 0;  // of which deadline misses (≤ kMaxDeadlineMissEvents)
   std::vector<std::int64_t> physics_ns_, publish_ns_, wall_ns_;  // per tick (ticks)
 };
 

@@ -222,7 +222,12 @@ std::string shm_port_maps(pid_t pid) {
 
 class Safety : public ::testing::Test {
  protected:
-  void SetUp() override { dds::clean_shm(); }
+  void SetUp() override {
+    // Also what an earlier run killed mid-way left on these domains: a port segment that a
+    // participant of this run would reuse.
+    dds::clean_shm();
+    for (const int d : {20, 21, 22, 37}) dds::remove_dead_domain_shm(d);
+  }
   void TearDown() override { dds::clean_shm(); }
   /// Ends after each test's processes: what a killed agent or a stopped plant left (issue 12).
   const cli_test::DomainCleanup cleanup_{20, 21, 22, 37};
@@ -394,13 +399,13 @@ TEST_F(Safety, RestartedPlantIsANewSessionTheRunningAgentsResumeBumplessly) {
 // waking it re-creates its participant, the agents hear it again and answer, every drive leaves
 // the safe law its watchdog put it in, and the run ends normally.
 //
-// DISABLED (session 6, NOTES.md): it passed 15 of 16 runs, but in one whole-suite run (right after
-// the deployment tests, load ~1) joints 1-3 never resumed: their drives stayed in the safe law
-// for the 6.5 s after the freeze and none of their commands reached the re-created plant, while
-// joint 4 resumed 0.2 s after it. The cause is not found (the agents' logs of that run were not
-// kept); a test that fails one run in about 16 would fail CI. Run with
-// --gtest_also_run_disabled_tests.
-TEST_F(Safety, DISABLED_AFrozenPlantReCreatesItsParticipantAndTheLoopResumes) {
+// Session 6 disabled it (15 of 16 runs passed; once joints 1-3 never resumed, cause not found).
+// Session 7: 2 of 16 runs beside a busy loop at load 5-6 failed, and in both every joint had
+// resumed (999-1000 of 1000 ticks of its commands in the last second): the summary's event list
+// was full of deadline misses, and the safe or resumed events the test judged were dropped. The
+// plant now keeps half of its event list for the other events, and the test judges resumption on
+// the trace (NOTES.md session 7).
+TEST_F(Safety, AFrozenPlantReCreatesItsParticipantAndTheLoopResumes) {
   constexpr int kDomain = 37;
   const auto robot = plant::RobotModel::load(kArm);
   const int n = robot.num_joints();
@@ -438,22 +443,25 @@ TEST_F(Safety, DISABLED_AFrozenPlantReCreatesItsParticipantAndTheLoopResumes) {
   EXPECT_EQ(s["participant_rebuilds"], 1) << s.dump();
   const auto& drives = s["drives"];
   std::printf("[ drives ] %s\n", drives["per_joint"].dump().c_str());
+  const deploy::Trace tr = deploy::read_trace_csv(trace_path);
+  ASSERT_EQ(tr.rows, 8000u);
   for (int i = 0; i < n; ++i) {  // every drive went safe during the freeze and resumed
     const auto& j = drives["per_joint"][static_cast<std::size_t>(i)];
     EXPECT_GE(j["watchdog_trips"].get<int>(), 1) << j.dump();
-    EXPECT_EQ(j["final"], "ok") << j.dump();
-    // The agents answered the new participant: the drive resumed after the freeze. (Not judged
-    // on this test's own AgentStatus reader: in 1 of 6 runs it heard no status of one agent
-    // after the freeze while that agent's commands reached the plant; cause not found, NOTES.md
-    // session 6.)
-    std::uint64_t safe_at = 0, resumed_at = 0;
-    for (const auto& e : drives["events"]) {
-      if (e["joint"] != i + 1) continue;
-      const auto tick = e["tick"].get<std::uint64_t>();
-      if (e["kind"] == "safe" && tick > stop_tick && safe_at == 0) safe_at = tick;
-      if (e["kind"] == "resumed" && safe_at != 0) resumed_at = tick;
+    EXPECT_EQ(j["final"], "ok") << j.dump();  // it left the safe law again
+    // The agents answered the new participant: from the trace (the summary's event list is
+    // capped; on a loaded machine deadline misses fill it), the first tick after the freeze
+    // without the joint's command, and the first after it with one computed with gains again.
+    // (Not judged on this test's own AgentStatus reader: in 1 of 6 runs it heard no status of
+    // one agent after the freeze while that agent's commands reached the plant; cause not found,
+    // NOTES.md session 6.)
+    std::size_t safe_at = 0, resumed_at = 0;
+    for (std::size_t r = stop_tick; r < tr.rows && resumed_at == 0; ++r) {
+      const bool with = tr.gains_version(static_cast<Eigen::Index>(r), i) > 0;
+      if (safe_at == 0 && !with) safe_at = r;
+      if (safe_at != 0 && with) resumed_at = r;
     }
-    EXPECT_GT(safe_at, 0u) << "joint " << i + 1 << ": " << drives["events"].dump();
+    EXPECT_GT(safe_at, 0u) << "joint " << i + 1 << " never lost its commands";
     EXPECT_GT(resumed_at, safe_at)
         << "joint " << i + 1 << ": " << drives["events"].dump() << "\nagent " << i + 1
         << "'s log:\n"
@@ -462,15 +470,12 @@ TEST_F(Safety, DISABLED_AFrozenPlantReCreatesItsParticipantAndTheLoopResumes) {
         << "the plant's before the freeze:\n"
         << maps_before << "after the rebuild:\n"
         << plant_maps;
-    std::printf("[ frozen plant ] joint %d: safe from tick %llu, resumed at tick %llu\n", i + 1,
-                static_cast<unsigned long long>(safe_at),
-                static_cast<unsigned long long>(resumed_at));
+    std::printf("[ frozen plant ] joint %d: no command from tick %zu, resumed at tick %zu\n", i + 1,
+                safe_at, resumed_at);
   }
   // The last second: every joint's commands (with gains) are applied again; without the rebuild
   // none would be. At least half of the ticks: a loaded machine makes commands miss their tick
   // (the trace's gains version is 0 where none was applied).
-  const deploy::Trace tr = deploy::read_trace_csv(trace_path);
-  ASSERT_EQ(tr.rows, 8000u);
   for (int i = 0; i < n; ++i) {
     std::size_t with = 0;
     for (std::size_t r = 7000; r < tr.rows; ++r)

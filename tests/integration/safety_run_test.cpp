@@ -38,6 +38,7 @@ TEST(SafetyRun, KilledAndRestartedAgentResumesBumplesslyAndTheOtherJointsPassThe
           "--kill-agent 2@3.0 --restart-agent 2@3.3 --out " +
           out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, ::testing::Not(::testing::HasSubstr("step window")));  // 8 s: long enough
   const auto s = cli_test::read_json(out / "summary.json");
   ASSERT_EQ(s["faults"].size(), 1u) << s.dump(1);
   const auto& f = s["faults"][0];
@@ -120,6 +121,12 @@ TEST(SafetyRun, WatchdogAndSafeLawOptionsReachThePlant) {
   EXPECT_EQ(plant["drives"]["watchdog_ms"], 45) << plant["drives"].dump();
   EXPECT_EQ(plant["drives"]["safe_law"], "damping:0.25") << plant["drives"].dump();
   EXPECT_EQ(cli_test::count_nodes(34), 0);
+  // A 1 s step window for compact_arm's joint 2 (1.48 s settling by design): the run says so,
+  // naming the option, its value and the duration that would do (a lockstep run still passes:
+  // deterministic, but judged on a joint that is still settling).
+  EXPECT_THAT(r.output, ::testing::HasSubstr("warning: --duration 3: the step window of phase "
+                                             "step is 1 s, but joint 2 settles (2 %) in 1.48 s"));
+  EXPECT_THAT(r.output, ::testing::HasSubstr("give --duration 4.5 or more"));
   fs::remove_all(out);
 }
 

@@ -658,6 +658,32 @@ TEST(TickSchedulerRealtime, ReaderHealthBecomesDriveEventsOnce) {
   EXPECT_EQ(s.drive_event_count(), 2u);
 }
 
+// On a loaded machine deadline misses come by the hundred; they fill at most half of the kept
+// events, so the events that say what a drive did (here: a lost writer) are still kept.
+TEST(TickSchedulerRealtime, DeadlineMissesCannotPushTheSafetyEventsOut) {
+  TickScheduler s(realtime_options());
+  s.start(0);
+  constexpr std::uint64_t kTicks = 3 * TickScheduler::kMaxDriveEvents;
+  for (std::uint64_t k = 0; k < kTicks; ++k) {
+    const std::int64_t now = s.tick_start_ns(k);
+    s.begin_tick(now);
+    s.on_command(command(1, k), 1, now + 100 * kUs);
+    s.on_command_health(1, k + 1, now + 200 * kUs, 0, 0);  // a miss after each command
+    s.close_sample();
+    s.complete_tick(now + 900 * kUs);
+  }
+  s.on_command_health(1, kTicks, 0, 1, 777);
+  const auto events = s.drive_events();
+  const auto misses = std::count_if(events.begin(), events.end(), [](const DriveEvent& e) {
+    return e.kind == DriveEvent::Kind::kDeadlineMissed;
+  });
+  EXPECT_EQ(static_cast<std::size_t>(misses), TickScheduler::kMaxDeadlineMissEvents);
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().kind, DriveEvent::Kind::kWriterLost);
+  EXPECT_EQ(events.back().at_ns, 777);
+  EXPECT_EQ(s.drive_event_count(), kTicks + 1);  // every event counted, kept or not
+}
+
 TEST(SafeLaw, ParsesZeroAndDampingAndRefusesOtherValuesNamingTheOption) {
   EXPECT_EQ(parse_safe_law("zero").law, SafeLaw::kZero);
   const SafeLawSpec d = parse_safe_law("damping:0.25");
