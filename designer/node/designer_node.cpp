@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <memory>
+#include <optional>
 #include <type_traits>
 #include <variant>
 
@@ -12,6 +14,7 @@
 #include "jointnet/designer/gains_file.hpp"
 #include "jointnet/designer/swap/coordinator.hpp"
 #include "jointnet/error.hpp"
+#include "jointnet/node/freeze.hpp"
 #include "jointnet/node/log.hpp"
 #include "jointnet/plant/robot_model.hpp"
 #include "jointnet/text.hpp"
@@ -81,24 +84,21 @@ class DesignerNode {
         log_(log),
         wake_(wake),
         core_(std::move(model), std::move(config)),
-        participant_(participant_options(o)),
-        gains_(participant_, core_.statuses().joints()),          // jointnet/j<i>/gains
-        status_(participant_, core_.statuses().joints(), &wake),  // jointnet/j<i>/status
-        commits_(participant_),                                   // jointnet_gains_commit
-        requests_(participant_, &wake),                           // jointnet/swap/request
-        replies_(participant_),                                   // jointnet/swap/reply
-        own_status_(participant_) {}                              // jointnet/designer/status
+        dds_(std::make_unique<Shell>(o, core_.statuses().joints(), wake)),
+        last_gains_(static_cast<std::size_t>(core_.statuses().joints())) {}
 
   int run(const node::ShutdownSignal& shutdown) {
     shutdown_ = &shutdown;
     execute(core_.start(dds::monotonic_ns()));
     log_.info("designer on domain %d (profile %s), joints 1..%d; swap requests on %s",
-              participant_.domain(), participant_.profile().c_str(), core_.statuses().joints(),
-              requests_.topic_name().c_str());
+              dds_->participant.domain(), dds_->participant.profile().c_str(),
+              core_.statuses().joints(), dds_->requests.topic_name().c_str());
     const bool until_ack = o_.exit_after_ack_ms > 0;
     const auto ack_deadline = Clock::now() + std::chrono::milliseconds(o_.exit_after_ack_ms);
+    std::int64_t last_loop_ns = dds::monotonic_ns();
     while (!shutdown.requested()) {
       const std::uint64_t seen = wake_.generation();
+      last_loop_ns = rebuild_if_frozen(last_loop_ns);
       drain_status();
       drain_requests();
       drain_status();  // statuses that arrived while this thread was writing
@@ -116,12 +116,15 @@ class DesignerNode {
       auto next = Clock::now() + (ack_pending_ ? 250us : core_.busy() ? 2ms : 1s);
       if (!pending_replies_.empty()) next = std::min(next, Clock::now() + kReplyPoll);
       if (until_ack && !core_.initial_acknowledged()) next = std::min(next, ack_deadline);
+      // Woken at least 4 times per lease: a longer gap between two turns is a frozen process.
+      if (const std::int64_t lease = dds_->participant.lease_ns(); lease > 0)
+        next = std::min(next, Clock::now() + std::chrono::nanoseconds(lease / 4));
       wake_.wait_until(seen, next);
     }
     execute(core_.stop(dds::monotonic_ns()));
     flush_replies();     // those with a matched reader; the rest are dropped with the node
     if (ack_pending_) {  // the abort of a swap still staging: let it reach the agents
-      commits_.wait_for_acknowledgments(std::chrono::milliseconds(o_.commit_ack_timeout_ms));
+      dds_->commits.wait_for_acknowledgments(std::chrono::milliseconds(o_.commit_ack_timeout_ms));
       check_commit_ack(true);
     }
     log_.info("stopping on signal %d", shutdown.signal());
@@ -130,17 +133,45 @@ class DesignerNode {
   }
 
  private:
+  /// After a freeze longer than the participant lease (jointnet/node/freeze.hpp: the agents and
+  /// clients dropped this designer and Fast DDS 2.9 would not match it again) the DDS side is
+  /// re-created, as the agent's and the plant's are. The coordinator keeps its state; a commit
+  /// still waiting for its acknowledgement is settled first (not acknowledged, as far as the old
+  /// writer knows); the new shell writes each joint's last gains sample and the last commit again,
+  /// so that an agent that (re)starts later gets them as it would have from the old writers.
+  /// Returns the time of this turn.
+  std::int64_t rebuild_if_frozen(std::int64_t last_loop_ns) {
+    const std::int64_t now = dds::monotonic_ns();
+    if (!node::frozen_past_lease(now - last_loop_ns, dds_->participant.lease_ns(), log_))
+      return now;
+    check_commit_ack(true);
+    dds_.reset();  // the old participant leaves first (its peers drop what they still hold)
+    dds_ = std::make_unique<Shell>(o_, core_.statuses().joints(), wake_);
+    ++rebuilds_;
+    std::size_t rewritten = 0;
+    for (const auto& g : last_gains_)
+      if (g && dds_->gains.write(*g)) ++rewritten;
+    if (last_commit_ && !dds_->commits.write(*last_commit_))
+      log_.warn("DDS refused the commit of v%u on the re-created participant",
+                last_commit_->version);
+    log_.info(
+        "DDS participant re-created (%llu so far); wrote the last gains of %zu joint(s)%s again",
+        static_cast<unsigned long long>(rebuilds_), rewritten,
+        last_commit_ ? " and the last commit" : "");
+    return dds::monotonic_ns();
+  }
+
   void drain_status() {
     dds::Received<dds::StatusSample> st;
     std::uint16_t topic_joint = 0;
-    while (status_.take(st, &topic_joint))
+    while (dds_->status.take(st, &topic_joint))
       execute(core_.on_status(st.value, topic_joint, dds::monotonic_ns()));
   }
 
   void drain_requests() {
     dds::Received<dds::SwapRequestSample> in;
     // A flood of requests must not delay a stop.
-    while (!stopping() && requests_.take(in))
+    while (!stopping() && dds_->requests.take(in))
       execute(core_.on_request(in.value, dds::monotonic_ns()));
   }
 
@@ -160,10 +191,12 @@ class DesignerNode {
 
   SwapActions perform(const PublishGains& p) {
     const std::int64_t t0 = dds::monotonic_ns();
-    for (const dds::GainsSample& s : p.samples)
-      if (!gains_.write(s))
+    for (const dds::GainsSample& s : p.samples) {
+      if (!dds_->gains.write(s))
         throw Error(ExitCode::kError, "DDS refused the gains sample v" + std::to_string(s.version) +
                                           " of joint " + std::to_string(s.joint_id));
+      if (s.joint_id >= 1 && s.joint_id <= last_gains_.size()) last_gains_[s.joint_id - 1u] = s;
+    }
     // A reliable write blocks at most the gains_writer's max_blocking_time (the QoS file); the
     // stage timeout starts after the writes anyway.
     const std::int64_t t1 = dds::monotonic_ns();
@@ -183,9 +216,10 @@ class DesignerNode {
   /// (statuses and requests are still taken; the core answers requests busy meanwhile).
   SwapActions perform(const PublishCommit& p) {
     const std::int64_t t0 = dds::monotonic_ns();
-    if (!commits_.write(p.commit))
+    if (!dds_->commits.write(p.commit))
       throw Error(ExitCode::kError,
                   "DDS refused the gains commit of v" + std::to_string(p.commit.version));
+    last_commit_ = p.commit;
     ack_written_ns_ = dds::monotonic_ns();
     if (ack_written_ns_ - t0 > kSlowWriteNs)
       log_.warn("writing the commit of v%u took %lld ms (a reliable write blocked)",
@@ -200,7 +234,7 @@ class DesignerNode {
   /// acknowledgement timeout passed (`final`: now, acknowledged or not).
   void check_commit_ack(bool final = false) {
     if (!ack_pending_) return;
-    const bool acked = commits_.wait_for_acknowledgments(std::chrono::milliseconds(0));
+    const bool acked = dds_->commits.wait_for_acknowledgments(std::chrono::milliseconds(0));
     const std::int64_t now = dds::monotonic_ns();
     if (!acked && !final && now < ack_deadline_ns_) return;
     ack_pending_ = false;
@@ -213,7 +247,7 @@ class DesignerNode {
     if (s.published_versions.size() > kMaxListedVersions)  // the wire's bound: the newest
       s.published_versions.erase(s.published_versions.begin(),
                                  s.published_versions.end() - kMaxListedVersions);
-    if (!own_status_.write(s)) log_.warn("DDS refused the designer status");
+    if (!dds_->own_status.write(s)) log_.warn("DDS refused the designer status");
     return {};
   }
 
@@ -222,7 +256,7 @@ class DesignerNode {
   /// it after kReplyWaitNs), never on this thread, so a flood of requests from participants
   /// without a reply reader cannot stall the coordinator.
   SwapActions perform(const SendReply& r) {
-    if (pending_replies_.empty() && replies_.matched() > 0) {
+    if (pending_replies_.empty() && dds_->replies.matched() > 0) {
       write_reply(r.reply);
       return {};
     }
@@ -239,7 +273,7 @@ class DesignerNode {
 
   /// Writes the queued replies once a reply reader matched; drops those older than kReplyWaitNs.
   void flush_replies() {
-    if (replies_.matched() > 0) {
+    if (dds_->replies.matched() > 0) {
       for (const PendingReply& p : pending_replies_) write_reply(p.reply);
       pending_replies_.clear();
       return;
@@ -256,7 +290,7 @@ class DesignerNode {
   }
 
   void write_reply(const dds::SwapReplySample& reply) {
-    if (!replies_.write(reply))
+    if (!dds_->replies.write(reply))
       log_.warn("DDS refused the reply to swap request %u", reply.request_id);
   }
 
@@ -282,13 +316,31 @@ class DesignerNode {
   const node::Logger& log_;
   dds::Notifier& wake_;
   SwapCoordinator core_;
-  dds::Participant participant_;
-  dds::JointWriters<dds::GainsTopic> gains_;
-  dds::JointReaders<dds::StatusTopic> status_;
-  dds::Writer<dds::GainsCommitTopic> commits_;
-  dds::Reader<dds::SwapRequestTopic> requests_;
-  dds::Writer<dds::SwapReplyTopic> replies_;
-  dds::Writer<dds::DesignerStatusTopic> own_status_;
+  /// The node's DDS side: re-created whole after a freeze (rebuild_if_frozen); the coordinator,
+  /// its versions and the pending replies outlive it.
+  struct Shell {
+    Shell(const DesignerNodeOptions& o, int joints, dds::Notifier& wake)
+        : participant(participant_options(o)),
+          gains(participant, joints),          // jointnet/j<i>/gains
+          status(participant, joints, &wake),  // jointnet/j<i>/status
+          commits(participant),                // jointnet_gains_commit
+          requests(participant, &wake),        // jointnet/swap/request
+          replies(participant),                // jointnet/swap/reply
+          own_status(participant) {}           // jointnet/designer/status
+    dds::Participant participant;
+    dds::JointWriters<dds::GainsTopic> gains;
+    dds::JointReaders<dds::StatusTopic> status;
+    dds::Writer<dds::GainsCommitTopic> commits;
+    dds::Reader<dds::SwapRequestTopic> requests;
+    dds::Writer<dds::SwapReplyTopic> replies;
+    dds::Writer<dds::DesignerStatusTopic> own_status;
+  };
+  std::unique_ptr<Shell> dds_;
+  /// What the TRANSIENT_LOCAL writers hold (KEEP_LAST 1): each joint's last gains sample and the
+  /// last commit, written again by a re-created shell for the agents that join later.
+  std::vector<std::optional<dds::GainsSample>> last_gains_;
+  std::optional<dds::GainsCommitSample> last_commit_;
+  std::uint64_t rebuilds_ = 0;
   struct PendingReply {
     dds::SwapReplySample reply;
     std::int64_t deadline_ns;  ///< dropped unless a reply reader matched by then

@@ -45,6 +45,7 @@ using ::testing::HasSubstr;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kDomain = 62;
+constexpr int kFrozenDomain = 65;  ///< the frozen designer's test
 const std::string kArm = std::string(JOINTNET_SOURCE_DIR) + "/models/compact_arm.yaml";
 
 /// The paper's set and a clearly different stable one, designed before any participant exists
@@ -78,15 +79,15 @@ const Sets& sets() {
 
 /// The test's participant: every agent's status, the designer's status, swap requests.
 struct Watcher {
-  Watcher()
-      : participant(options()),
+  explicit Watcher(int domain = kDomain)
+      : participant(options(domain)),
         status(participant, 4, &wake),
         designer(participant, &wake),
         client(participant) {}
-  static dds::ParticipantOptions options() {
+  static dds::ParticipantOptions options(int domain) {
     dds::ParticipantOptions o;
     o.name = "jointnet-designer-restart-test";
-    o.domain = kDomain;
+    o.domain = domain;
     return o;
   }
   void drain() {
@@ -158,17 +159,22 @@ class DesignerRestart : public ::testing::Test {
     dds::clean_shm();
   }
   void TearDown() override {
-    if (!HasFailure()) fs::remove_all(sets().dir);  // else kept: the nodes' logs
+    failed_ = failed_ || HasFailure();
     dds::clean_shm();
   }
+  /// The sets' folder (every test's gains file and logs) goes once the last test passed; else
+  /// it is kept: the nodes' logs.
+  static void TearDownTestSuite() {
+    if (!failed_) fs::remove_all(sets().dir);
+  }
+  static inline bool failed_ = false;
   /// Ends after the test's processes: what the SIGKILLed designer left (issue 12).
-  const cli_test::DomainCleanup cleanup_{kDomain};
+  const cli_test::DomainCleanup cleanup_{kDomain, kFrozenDomain};
 };
 
-std::vector<std::string> designer_args() {
-  return {
-      JOINTNET_DESIGNER_EXE,  "--robot", kArm, "--gains", sets().paper_file.string(), "--domain",
-      std::to_string(kDomain)};
+std::vector<std::string> designer_args(int domain = kDomain) {
+  return {JOINTNET_DESIGNER_EXE, "--robot", kArm, "--gains", sets().paper_file.string(), "--domain",
+          std::to_string(domain)};
 }
 
 TEST_F(DesignerRestart, RecoversTheRunningSetChecksTheNextSwapAgainstItAndNeverStalls) {
@@ -288,6 +294,63 @@ TEST_F(DesignerRestart, RecoversTheRunningSetChecksTheNextSwapAgainstItAndNeverS
       << w.describe();
   plant.stop();
   second.stop();
+  for (auto& a : agents) a->stop();
+}
+
+// A designer stopped (SIGSTOP) for 2 s, twice its participant lease, in a realtime run (domain
+// 65): the agents and clients drop it, and Fast DDS 2.9 would never match it again. On waking it
+// re-creates its participant (as the agent and the plant do) and writes its TRANSIENT_LOCAL gains
+// again: a reader that joins afterwards gets joint 1's gains v1 from it, and the next swap
+// request is answered, committed and run by every agent.
+TEST_F(DesignerRestart, AFrozenDesignerReCreatesItsParticipantAndTheNextSwapRuns) {
+  const fs::path& dir = sets().dir;
+  const std::string dom = std::to_string(kFrozenDomain);
+  std::vector<std::unique_ptr<deploy::ChildProcess>> agents;
+  for (int j = 1; j <= 4; ++j)
+    agents.push_back(std::make_unique<deploy::ChildProcess>(
+        "agent" + std::to_string(j),
+        std::vector<std::string>{JOINTNET_AGENT_EXE, "--joint", std::to_string(j), "--domain", dom,
+                                 "--status-period-ms", "50"},
+        dir / ("frozen_agent" + std::to_string(j) + ".log")));
+  deploy::ChildProcess designer("designer", designer_args(kFrozenDomain),
+                                dir / "frozen_designer.log");
+  Watcher w(kFrozenDomain);
+  ASSERT_TRUE(w.wait_all([](const dds::StatusSample& s) { return s.active_version == 1; }, 30s))
+      << w.describe() << designer.log_tail();
+  deploy::ChildProcess plant("plant",
+                             {JOINTNET_PLANT_EXE, "--robot", kArm, "--mode", "realtime",
+                              "--duration", "60", "--domain", dom, "--quiet"},
+                             dir / "frozen_plant.log");
+  ASSERT_TRUE(w.wait_all([](const dds::StatusSample& s) { return s.last_tick > 200; }, 30s))
+      << w.describe() << plant.log_tail();
+
+  ASSERT_EQ(::kill(designer.pid(), SIGSTOP), 0);
+  std::this_thread::sleep_for(2s);  // the freeze itself (2 leases), not a wait for an event
+  ASSERT_EQ(::kill(designer.pid(), SIGCONT), 0);
+  ASSERT_TRUE(designer.wait_for_log("DDS participant re-created", 10s)) << designer.log_tail();
+  EXPECT_THAT(designer.log(), HasSubstr("wrote the last gains of 4 joint(s) again"));
+
+  // Joins after the rebuild: only the new participant can give it the TRANSIENT_LOCAL gains.
+  dds::Reader<dds::GainsTopic> late(w.participant, dds::JointTopic{1});
+  dds::Received<dds::GainsSample> g;
+  ASSERT_TRUE(late.take_wait(g, 10s)) << "no gains from the re-created designer\n"
+                                      << designer.log_tail();
+  EXPECT_EQ(g.value.joint_id, 1);
+  EXPECT_EQ(g.value.version, 1u);
+
+  // The next swap reaches it, is committed and runs on every joint.
+  const dds::SwapReplySample r = w.swap(sets().faster);
+  ASSERT_EQ(r.outcome, dds::SwapOutcome::kCommitted) << r.message << designer.log_tail();
+  EXPECT_EQ(r.version, 2u);
+  EXPECT_TRUE(w.wait_all(
+      [&](const dds::StatusSample& s) {
+        return s.active_version == 2 && s.active_since_tick == r.activation_tick;
+      },
+      5s))
+      << w.describe();
+  EXPECT_FALSE(plant.poll()) << "the plant ended: " << plant.log_tail();
+  plant.stop();
+  designer.stop();
   for (auto& a : agents) a->stop();
 }
 
