@@ -13,6 +13,7 @@
 #include <string>
 
 #include "cli_test_support.hpp"
+#include "domain_cleanup.hpp"
 
 namespace {
 
@@ -27,6 +28,7 @@ cli_test::CommandResult run(const std::string& args) {
 }
 
 TEST(SafetyRun, KilledAndRestartedAgentResumesBumplesslyAndTheOtherJointsPassTheirChecks) {
+  const cli_test::DomainCleanup cleanup{23};  // what the killed agent left
   const auto out = cli_test::fresh_dir("jointnet_safety_run", "kill");
   // The step experiment: every joint holds home for 2 s (the cold start), then steps; agent 2 is
   // killed 3 s after the plant started and a fresh one started 0.3 s later (10 s: the others
@@ -36,6 +38,7 @@ TEST(SafetyRun, KilledAndRestartedAgentResumesBumplesslyAndTheOtherJointsPassThe
           "--kill-agent 2@3.0 --restart-agent 2@3.3 --out " +
           out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, ::testing::Not(::testing::HasSubstr("step window")));  // 8 s: long enough
   const auto s = cli_test::read_json(out / "summary.json");
   ASSERT_EQ(s["faults"].size(), 1u) << s.dump(1);
   const auto& f = s["faults"][0];
@@ -72,6 +75,7 @@ TEST(SafetyRun, KilledAndRestartedAgentResumesBumplesslyAndTheOtherJointsPassThe
 }
 
 TEST(SafetyRun, BadFaultOptionsAreRefusedNamingTheOptionAndTheValue) {
+  const cli_test::DomainCleanup cleanup{24};
   const auto out = cli_test::fresh_dir("jointnet_safety_run", "bad");
   const std::string tail = " --domain 24 --no-plots --out " + (out / "o").string();
   const struct {
@@ -106,6 +110,7 @@ TEST(SafetyRun, BadFaultOptionsAreRefusedNamingTheOptionAndTheValue) {
 // drive watchdog and the safe law it ran with. Lockstep: the pass-through is what is tested, and
 // a lockstep run's checks do not depend on the machine's load.
 TEST(SafetyRun, WatchdogAndSafeLawOptionsReachThePlant) {
+  const cli_test::DomainCleanup cleanup{34};
   const auto out = cli_test::fresh_dir("jointnet_safety_run", "watchdog");
   const auto r =
       run("run --mode lockstep --experiment step --duration 3 --domain 34 --no-plots "
@@ -116,6 +121,12 @@ TEST(SafetyRun, WatchdogAndSafeLawOptionsReachThePlant) {
   EXPECT_EQ(plant["drives"]["watchdog_ms"], 45) << plant["drives"].dump();
   EXPECT_EQ(plant["drives"]["safe_law"], "damping:0.25") << plant["drives"].dump();
   EXPECT_EQ(cli_test::count_nodes(34), 0);
+  // A 1 s step window for compact_arm's joint 2 (1.48 s settling by design): the run says so,
+  // naming the option, its value and the duration that would do (a lockstep run still passes:
+  // deterministic, but judged on a joint that is still settling).
+  EXPECT_THAT(r.output, ::testing::HasSubstr("warning: --duration 3: the step window of phase "
+                                             "step is 1 s, but joint 2 settles (2 %) in 1.48 s"));
+  EXPECT_THAT(r.output, ::testing::HasSubstr("give --duration 4.5 or more"));
   fs::remove_all(out);
 }
 
