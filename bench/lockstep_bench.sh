@@ -11,6 +11,7 @@
 #     the short one, over the extra ticks, is the CPU per tick without start-up and design. On C
 #     cores the loop cannot tick faster than CPU per tick / C: the floor the tick is compared to.
 #   bench/lockstep_bench.sh BUILD_DIR DOMAIN [ROUNDS] [RT_PRIORITY] [SHORT_S] [OUT_DIR]
+# Env SUMMARY_MD: append the `make bench` row of target 2 to this file.
 # RT_PRIORITY > 0 runs the ping-pong, the plant and the agents under SCHED_FIFO (root). Uses
 # domains DOMAIN..DOMAIN+2. Prints one Markdown row per round and way, and the medians per way.
 # Env WAYS (default "default baseline"), each one of:
@@ -91,5 +92,12 @@ for w in ways:
     print(f"SUMMARY way={w} tick/RTT={m[3]:.2f} tick_p50={m[2]:.1f}us rtt_p50={m[0]:.1f}us "
           f"cpu_per_rtt={m[1]:.1f}us cpu_per_tick={m[4]:.1f}us floor={m[5]:.1f}us "
           f"tick/floor={m[6]:.2f} tick_vs_{base}={m[2] / mb[2]:.2f} cpu_vs_{base}={m[4] / mb[4]:.2f}")
+    md = __import__("os").environ.get("SUMMARY_MD")
+    if md and w == ways[0]:
+        with open(md, "a") as f:
+            f.write(f"| 2. Lockstep tick <= 1.5x the same-run ping-pong RTT | tick p50 {m[2]:.1f} us = "
+                    f"{m[3]:.2f}x RTT ({m[0]:.1f} us); {m[6]:.2f}x its CPU floor ({m[5]:.1f} us) "
+                    f"| `{base}` way {mb[2]:.1f} us ({m[2] / mb[2]:.2f}x) | "
+                    f"{'met' if m[3] <= 1.5 else '**not met**'} |\n")
 PY
 echo "raw outputs: $out" >&2

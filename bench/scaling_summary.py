@@ -69,6 +69,16 @@ def main():
               f"| {f(r.get('missed_pct'), '{:.3f}')} | {f(r.get('loop_p99_us'), '{:.0f}')} |")
     json.dump({"rtt_us": rtt, "cpu_per_rtt_us": cpu_rtt, "cores": cores, "rows": rows},
               open(f"{out}/scaling.json", "w"), indent=2)
+    md = os.environ.get("SUMMARY_MD")
+    ok_rows = [r for r in rows if "tick_us" in r]
+    if md and ok_rows:
+        worst = max(ok_rows, key=lambda r: r["tick_us"] / r["goal_us"] if r["n"] > 1 else 0)
+        met = all(r["tick_us"] <= r["goal_us"] for r in ok_rows if r["n"] > 1)
+        with open(md, "a") as f:
+            f.write(f"| 6. Lockstep tick grows no faster than n / cores x RTT (n = "
+                    f"{', '.join(str(r['n']) for r in ok_rows)}) | worst n = {worst['n']}: "
+                    f"{worst['tick_us']:.0f} us = {worst['tick_us'] / worst['goal_us']:.2f}x the line "
+                    f"| RTT {rtt:.1f} us, same run | {'met' if met else '**not met**'} |\n")
     try:
         import matplotlib
         matplotlib.use("Agg")
