@@ -91,7 +91,6 @@ add_executable(jointnet
   cli/model_command.cpp
   cli/simulate_command.cpp
   cli/design_command.cpp
-  cli/design_options.cpp
   cli/run_command.cpp
   cli/node_commands.cpp
   cli/swap_command.cpp
@@ -104,7 +103,7 @@ add_executable(jointnet
   cli/bench_soak_command.cpp
 )
 target_include_directories(jointnet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-target_link_libraries(jointnet PRIVATE jointnet::experiments jointnet::launcher jointnet::placement jointnet::designer jointnet::plant jointnet::plant_core jointnet::node
+target_link_libraries(jointnet PRIVATE jointnet::experiments jointnet::launcher jointnet::placement jointnet::designer jointnet::design_options jointnet::plant jointnet::plant_core jointnet::node
                                        CLI11::CLI11 nlohmann_json::nlohmann_json jointnet_warnings)
 
 add_executable(jointnet-pingpong tools/pingpong_main.cpp)

@@ -37,9 +37,19 @@ add_library(jointnet_swap STATIC src/swap/checks.cpp src/swap/coordinator.cpp)
 add_library(jointnet::swap ALIAS jointnet_swap)
 target_link_libraries(jointnet_swap PUBLIC jointnet::designer jointnet::dds PRIVATE jointnet_warnings)
 
+# The design options of every command that designs (CLI11): `jointnet design|run|swap|bench` and
+# jointnet-designer's design now take the same names, help and checks. Linked by executables
+# only (not exported).
+add_library(jointnet_design_options STATIC cli/design_options.cpp)
+add_library(jointnet::design_options ALIAS jointnet_design_options)
+target_include_directories(jointnet_design_options PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+target_link_libraries(jointnet_design_options PUBLIC jointnet::designer CLI11::CLI11
+                                              PRIVATE jointnet_warnings)
+
 add_executable(jointnet-designer node/designer_main.cpp node/designer_node.cpp)
 target_include_directories(jointnet-designer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/node)
-target_link_libraries(jointnet-designer PRIVATE jointnet::swap jointnet::node jointnet_warnings)
+target_link_libraries(jointnet-designer PRIVATE jointnet::swap jointnet::node
+                                                jointnet::design_options jointnet_warnings)
 
 install(TARGETS jointnet_designer jointnet_swap EXPORT jointnetTargets ARCHIVE DESTINATION lib)
 install(TARGETS jointnet-designer RUNTIME DESTINATION bin)

@@ -63,7 +63,7 @@ void add_bench_command(CLI::App& app, ExitCode& exit_code) {
       ->check(CLI::ExistingDirectory);
   latency->add_flag("--no-plots", o->no_plots, "skip the PNGs");
   latency->add_flag("--quiet", o->quiet, "no progress output");
-  add_design_options(*latency, o->design);
+  designer::add_design_options(*latency, o->design);
   auto placement = std::make_shared<std::string>();
   auto* transport = latency->get_option("--transport");
   latency->add_option("--deploy", *placement,

@@ -62,7 +62,7 @@ void add_bench_delay_command(CLI::App& bench, ExitCode& /*exit_code*/) {
       ->transform(robot_spec());
   auto* gains = cmd->add_option("--gains", a->o.gains,
                                 "a gains file (default: design once, --design-method)");
-  for (CLI::Option* d : add_design_options(*cmd, a->o.design)) d->excludes(gains);
+  for (CLI::Option* d : designer::add_design_options(*cmd, a->o.design)) d->excludes(gains);
   cmd->add_option("--amplitude", a->o.amplitude_rad, "step size on every joint (rad)")
       ->capture_default_str();
   cmd->add_option("--domain", a->o.domain,

@@ -47,7 +47,7 @@ void add_design_command(CLI::App& app, ExitCode& /*exit_code*/) {
       ->transform(robot_spec());
   cmd->add_option("--structure", o->study.structure, "decentralized | centralized-lmi | lqr")
       ->capture_default_str();
-  add_design_options(*cmd, o->study.design, "--method,--design-method");
+  designer::add_design_options(*cmd, o->study.design, "--method,--design-method");
   cmd->add_flag("--compare", o->study.compare,
                 "also print the LMI, structured-H2 and LQR gains side by side (H2 cost, spectral "
                 "radius, slowest modes, bandwidth, delay margins)");

@@ -161,7 +161,7 @@ void add_run_command(CLI::App& app, ExitCode& exit_code) {
   auto* gains =
       cmd->add_option("--gains", r.gains, "a gains file to run instead of a fresh design");
   // The design options (also for the --swap-weights/--swap-set set).
-  for (CLI::Option* d : add_design_options(*cmd, r.design)) d->excludes(gains);
+  for (CLI::Option* d : designer::add_design_options(*cmd, r.design)) d->excludes(gains);
   cmd->add_option("--design-set", r.design_set,
                   "design with these overrides of the robot YAML's design: weights, e.g. "
                   "integrator_on=link_position or Q5=2,R=1,1,1,1 (as jointnet swap --set)")

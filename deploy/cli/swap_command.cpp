@@ -57,7 +57,8 @@ void add_swap_command(CLI::App& app, ExitCode& exit_code) {
                               "theta, thetad, z diagonal blocks; R; beta; delta)");
   gains->excludes(weights)->excludes(set);
   // How the new set is designed (from the robot YAML's, --weights' or --set weights).
-  for (CLI::Option* d : add_design_options(*cmd, o->swap.source.design, "--method,--design-method"))
+  for (CLI::Option* d :
+       designer::add_design_options(*cmd, o->swap.source.design, "--method,--design-method"))
     d->excludes(gains);
   cmd->add_option("--bounds", o->swap.bounds,
                   "max |Kp|,|Kd|,|Kpm|,|Kdm|,|Kz| (default 2000,150,2000,10,5)");

@@ -1,23 +1,28 @@
-// jointnet-designer [--gains FILE | design now] [--robot YAML] [--domain D] ...
+// jointnet-designer [--gains FILE | design now [--design-method lmi|structured-h2 ...]] [--robot
+// YAML]
+// [--domain D] ...
 // Publishes every joint's gains (RELIABLE, TRANSIENT_LOCAL) and stays up for late agents and as
 // the coordinator of live gain swaps (`jointnet swap`; the protocol: idl/PROTOCOL.md).
 #include <iostream>
 
 #include <CLI/CLI.hpp>
 
+#include "design_options.hpp"
 #include "designer_node.hpp"
 #include "jointnet/paths.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{
       "jointnet-designer: publishes the joints' gains (a gains file or a fresh "
-      "decentralized LMI-LQR design), stays up and coordinates live gain swaps"};
+      "decentralized design: the LMI-LQR, or structured-H2 with --design-method), stays up and "
+      "coordinates live gain swaps"};
   jointnet::designer::DesignerNodeOptions o;
   app.add_option("--robot", o.robot,
                  "robot description (YAML naming its URDF; default share/jointnet/models/"
                  "compact_arm.yaml)");
-  app.add_option("--gains", o.gains_file,
-                 "gains file (jointnet-gains-1 YAML); default: design now");
+  auto* gains = app.add_option("--gains", o.gains_file,
+                               "gains file (jointnet-gains-1 YAML); default: design now");
+  for (CLI::Option* d : jointnet::designer::add_design_options(app, o.design)) d->excludes(gains);
   app.add_option("--write-gains", o.write_gains, "save the designed gains to this file");
   app.add_option("--feedforward", o.feedforward, "feedforward factor f (u_ff = f Kpm r)")
       ->capture_default_str();
@@ -64,8 +69,10 @@ int main(int argc, char** argv) {
                  "once)")
       ->check(CLI::Range(0, 600000))
       ->capture_default_str();
-  if (const auto rc = jointnet::node::parse_command_line(app, argc, argv)) return *rc;
   return jointnet::node::run_main("jointnet-designer", [&] {
+    // Inside run_main: a bad design option value (e.g. --design-method bogus) throws ConfigError
+    // from its CLI11 callback, reported and mapped to its exit code like every other error.
+    if (const auto rc = jointnet::node::parse_command_line(app, argc, argv)) return *rc;
     if (o.robot.empty()) o.robot = jointnet::default_robot_file().string();
     jointnet::dds::Notifier wake;
     jointnet::node::ShutdownSignal shutdown(wake);

@@ -28,11 +28,11 @@ using namespace std::chrono_literals;
 GainSet initial_gains(const DesignerNodeOptions& o, const plant::RobotModel& robot,
                       const node::Logger& log) {
   const auto t0 = Clock::now();
-  GainSet g = gain_set_for(robot, o.robot, {o.gains_file, "", ""});
+  GainSet g = gain_set_for(robot, o.robot, {o.gains_file, "", "", o.design});
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
   if (o.gains_file.empty())
-    log.info("designed decentralized gains in %s s (H2 cost %s)", format_number(s, 3).c_str(),
-             format_number(g.h2_cost, 6).c_str());
+    log.info("designed decentralized gains (%s) in %s s (H2 cost %s)", o.design.describe().c_str(),
+             format_number(s, 3).c_str(), format_number(g.h2_cost, 6).c_str());
   else
     log.info("loaded %zu joints' gains from %s", g.joints.size(), o.gains_file.c_str());
   if (static_cast<int>(g.joints.size()) != robot.num_joints())

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "jointnet/dds/participant.hpp"
+#include "jointnet/designer/gain_source.hpp"
 #include "jointnet/node/options.hpp"
 #include "jointnet/node/shutdown.hpp"
 
@@ -22,8 +23,11 @@ namespace jointnet::designer {
 inline constexpr const char* kCoordinatorProfile = "jointnet_coordinator";
 
 struct DesignerNodeOptions {
-  std::string robot;                  ///< robot YAML (its design: section gives the weights)
-  std::string gains_file;             ///< jointnet-gains-1 YAML; empty: design now
+  std::string robot;       ///< robot YAML (its design: section gives the weights)
+  std::string gains_file;  ///< jointnet-gains-1 YAML; empty: design now
+  /// How "design now" designs (--design-method and the structured-h2 options, as every command
+  /// that designs); only the default with a gains file.
+  DesignChoice design{};
   std::string write_gains;            ///< also save the design's gains here (empty: no)
   double feedforward = 0.0;           ///< f: u_ff = f Kpm r (the paper's experiments: 0.25)
   std::uint32_t version = 1;          ///< gains version of the initial set (> 0)

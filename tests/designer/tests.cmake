@@ -14,7 +14,7 @@ add_dependencies(designer_cli_test jointnet jointnet-agent jointnet-plant jointn
 # DesignerCli.RunDesignsWithTheOptionsOfDesign: domain 53.
 jointnet_unit_test(NAME swap_coordinator_test SOURCES ${_d}/swap_coordinator_test.cpp
                    LIBS jointnet::swap)
-# The designer node as a real process (DDS domain 231).
+# The designer node as a real process (DDS domain 231; design now with design options: 57).
 jointnet_unit_test(NAME designer_node_test SOURCES ${_d}/designer_node_test.cpp
                    LIBS jointnet::base nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(designer_node_test jointnet-designer)

@@ -1,5 +1,6 @@
 // `jointnet run` end to end: the real launcher starting the plant, 4 agents and the designer as
-// separate processes over real DDS (own domain ids 191-196), its outputs, Ctrl-C, bad input.
+// separate processes over real DDS (own domain ids 191-196; 56 for the 7-joint arm), its outputs,
+// Ctrl-C, bad input.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -158,6 +159,44 @@ TEST(JointnetRun, LinkPositionDesignReachesTheAgentsAsALinkIntegrator) {
     EXPECT_LT(std::abs(j["step"]["steady_state_error_rad"].get<double>()), 0.005);
   }
   EXPECT_EQ(count_nodes(196), 0);
+  fs::remove_all(out);
+}
+
+// The 7-joint series-elastic arm (models/lbr_sea7.yaml, issue 13 part 4) end to end: 7 agents, a
+// step on every joint at once, every check passed. Kept short for CI (lockstep, 4 s); the paper
+// experiment in lockstep and realtime, with both methods, is in bench/RESULTS.md. Structured-H2:
+// the LMI's gains on this arm leave a slow mode that needs more than the 2 s this window gives
+// joint 4 (bench/RESULTS.md, "7-joint arm").
+TEST(JointnetRun, SevenJointArmPassesEveryCheckInLockstep) {
+  const auto out = fresh_dir("seven_joints");
+  const std::string robot = std::string(JOINTNET_SOURCE_DIR) + "/models/lbr_sea7.yaml";
+  const auto r =
+      run("run --mode lockstep --experiment step --duration 4 --no-plots --domain 56 "
+          "--design-method structured-h2 --robot " +
+          robot + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("7 agents"));
+  EXPECT_THAT(r.output, HasSubstr("of 48 V"));
+  const auto s = read_json(out / "summary.json");
+  EXPECT_EQ(s["ticks"].get<int>(), 4000);
+  ASSERT_EQ(s["joints"].size(), 7u);
+  ASSERT_EQ(s["voltage_limit_v"].size(), 7u);
+  for (const auto& j : s["joints"]) {
+    SCOPED_TRACE(j.dump());
+    EXPECT_TRUE(j["step"]["settled"].get<bool>());
+    EXPECT_GT(j["step"]["rise_time_s"].get<double>(), 0.0);
+    EXPECT_LT(j["step"]["overshoot_pct"].get<double>(), 20.0);
+    EXPECT_LT(j["step"]["max_abs_u_v"].get<double>(), 48.0);
+  }
+  for (const char* c : {"stable", "settled", "under_voltage_limit", "only_designer_versions"})
+    EXPECT_TRUE(s["checks"][c].get<bool>()) << c;
+  EXPECT_TRUE(s["checks"]["passed"].get<bool>());
+  std::ifstream gains(out / "gains.yaml");
+  std::stringstream g;
+  g << gains.rdbuf();
+  EXPECT_THAT(g.str(), HasSubstr("robot: lbr_sea7"));
+  EXPECT_THAT(g.str(), HasSubstr("{joint: 7,"));
+  EXPECT_EQ(count_nodes(56), 0);
   fs::remove_all(out);
 }
 

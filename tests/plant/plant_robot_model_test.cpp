@@ -3,7 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
+
+#include <Eigen/Eigenvalues>
 
 #include "jointnet/plant/dynamics.hpp"
 #include "jointnet/plant/errors.hpp"
@@ -72,6 +75,59 @@ TEST(RobotModel, HomeValuesMatchTheParameterFile) {
     EXPECT_NEAR(eq.u(i), u_ref(i), 6e-4);
     EXPECT_NEAR(eq.x(8 + i) - eq.x(i), defl_ref(i), 6e-5);
   }
+}
+
+// The 7-joint series-elastic arm of the LBR iiwa 7 R800 class (models/lbr_sea7.yaml; where each
+// figure comes from: docs/robot-parameters.md). Loads with the values the file states, and the
+// physics at home hangs together: a symmetric positive definite M, a gravity Jacobian that is
+// symmetric (G = dV/dq), springs deflected by G / k_s carrying the load at the holding voltage
+// G / V_m, and the arm held there stays put.
+TEST(RobotModel, LoadsTheSevenJointArm) {
+  const auto m =
+      RobotModel::load(std::filesystem::path(JOINTNET_SOURCE_DIR) / "models" / "lbr_sea7.yaml");
+  ASSERT_EQ(m.num_joints(), 7);
+  EXPECT_EQ(m.name(), "lbr_sea7");
+  EXPECT_EQ(m.chain().getNrOfJoints(), 7u);
+  EXPECT_EQ(m.chain().getNrOfSegments(), 8u);  // the fixed tool point is a segment
+  // The actuator figures derived from the LBR iiwa 7 R800's torque and speed per joint.
+  const double tau_max[7] = {176, 176, 110, 110, 110, 40, 40};
+  const double speed_deg_s[7] = {98, 98, 100, 130, 140, 180, 180};
+  for (int i = 0; i < 7; ++i) {
+    SCOPED_TRACE("joint " + std::to_string(i + 1));
+    const auto& j = m.joint(i);
+    EXPECT_EQ(j.name, "j" + std::to_string(i + 1));
+    EXPECT_DOUBLE_EQ(j.voltage_limit, 48.0);
+    EXPECT_DOUBLE_EQ(j.gear_ratio, 160.0);
+    EXPECT_NEAR(j.voltage_gain * j.voltage_limit, 1.5 * tau_max[i], 1e-9);  // stall torque
+    EXPECT_NEAR(j.spring_stiffness * 0.1, tau_max[i], 1e-9);                // 0.1 rad at tau_max
+    const double no_load = j.voltage_gain * j.voltage_limit / j.motor_damping;  // rad/s
+    EXPECT_NEAR(no_load, 1.3 * speed_deg_s[i] * M_PI / 180.0, 1e-4);
+    EXPECT_NEAR(j.motor_inertia / j.motor_damping, 0.006, 1e-6);  // mechanical time constant
+    EXPECT_NEAR(j.spring_damping, 0.04 * std::sqrt(j.spring_stiffness * j.motor_inertia), 1e-4);
+  }
+  ArmDynamics dyn(m);
+  const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(7);
+  Eigen::MatrixXd M(7, 7), dG(7, 7);
+  Eigen::VectorXd G(7);
+  dyn.mass_matrix(q0, M);
+  dyn.gravity(q0, G);
+  dyn.gravity_jacobian(q0, dG);
+  EXPECT_LT((M - M.transpose()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(M).eigenvalues().minCoeff(), 1e-4);
+  EXPECT_LT((dG - dG.transpose()).cwiseAbs().maxCoeff(), 1e-9);
+  // Home leans the upper arm 45 degrees forward: the shoulder pitch carries the arm, the base
+  // roll (vertical axis) carries nothing.
+  EXPECT_GT(std::abs(G(1)), 20.0);
+  EXPECT_LT(std::abs(G(0)), 1e-9);
+  const auto eq = static_equilibrium(m, q0);
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_NEAR(eq.x(14 + i) - eq.x(i), G(i) / m.joint(i).spring_stiffness, 1e-12);
+    EXPECT_NEAR(eq.u(i), G(i) / m.joint(i).voltage_gain, 1e-12);
+    EXPECT_LT(std::abs(eq.u(i)), m.joint(i).voltage_limit);
+  }
+  Simulator sim(m, eq.x);
+  for (int k = 0; k < 200; ++k) ASSERT_TRUE(sim.advance(eq.u, 1e-3).ok());
+  EXPECT_LT((sim.state() - eq.x).cwiseAbs().maxCoeff(), 1e-8);
 }
 
 TEST(RobotModel, AnySerialChainLoadsAndSimulates) {

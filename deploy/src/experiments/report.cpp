@@ -297,6 +297,7 @@ nlohmann::json summarize(const Experiment& e, const std::vector<PhaseResult>& ph
                                       : 0.0;
   if (!t.hops.loop_us.empty()) s["latency_us"] = latency_json(t.hops);
   s["max_abs_u_v"] = t.max_abs_u_v;
+  s["voltage_limit_v"] = vmax;
   s["phases"] = t.phases;
   s["joints"] = t.joints;
   s["gains_versions"] = t.versions;
@@ -358,6 +359,18 @@ void write_merged_trace(const std::filesystem::path& path, const std::vector<Pha
 namespace {
 std::string fmt(const nlohmann::json& v, int decimals, double scale = 1.0) {
   return format_fixed(v, decimals, scale);
+}
+
+/// " of 24 V" (every joint's V_max the same), " of 24-48 V" (the range), "" (not recorded).
+std::string limit_text(const nlohmann::json& s) {
+  const auto it = s.find("voltage_limit_v");
+  if (it == s.end() || !it->is_array() || it->empty()) return "";
+  double lo = 1e300, hi = -1e300;
+  for (const auto& v : *it) {
+    lo = std::min(lo, v.get<double>());
+    hi = std::max(hi, v.get<double>());
+  }
+  return " of " + fmt(lo, 0) + (hi > lo ? "-" + fmt(hi, 0) : std::string()) + " V";
 }
 
 /// The faults (--on-fault continue): which joint, when, what, and its resume.
@@ -422,7 +435,7 @@ void print_summary_table(std::ostream& out, const nlohmann::json& s) {
   out << "\nchecks: stable " << (c["stable"].get<bool>() ? "yes" : "NO")
       << ", every step settled (2%) " << (c["settled"].get<bool>() ? "yes" : "NO")
       << ", voltage under the limit " << (c["under_voltage_limit"].get<bool>() ? "yes" : "NO")
-      << " (max |u| " << fmt(s["max_abs_u_v"], 2) << " V of 24 V)\n";
+      << " (max |u| " << fmt(s["max_abs_u_v"], 2) << " V" << limit_text(s) << ")\n";
   if (c.contains("bumpless_resume"))
     out << "restarted agents resumed bumplessly (jump <= 3x typical) "
         << (c["bumpless_resume"].get<bool>() ? "yes" : "NO") << "\n";
@@ -435,8 +448,8 @@ void print_summary_table(std::ostream& out, const nlohmann::json& s) {
           << " in phase " << v["phase"].get<std::string>();
     out << "\n";
   }
-  out << "paper (section IV-C): bandwidth about 1 Hz, about 10% overshoot with feedforward 0.25, "
-         "voltages far from the 24 V limit\n";
+  out << "paper (section IV-C, the 4-joint CompAct arm): bandwidth about 1 Hz, about 10% overshoot "
+         "with feedforward 0.25, voltages far from its 24 V limit\n";
 }
 
 void write_report_md(const std::filesystem::path& dir, const nlohmann::json& s,

@@ -69,8 +69,8 @@ void checks_section(std::ostream& h, const json& s) {
       h << "<tr><td class=\"l\">" << html_escape(name) << "</td>" << yes_no(value.get<bool>())
         << "</tr>\n";
   h << "</table>\n<p>Maximum |u| " << fmt(s.value("max_abs_u_v", json()), 2)
-    << " V. Paper (section IV-C): bandwidth about 1 Hz, about 10 % overshoot with feedforward "
-       "0.25, voltages far from the 24 V limit.</p>\n";
+    << " V. Paper (section IV-C, the 4-joint CompAct arm): bandwidth about 1 Hz, about 10 % "
+       "overshoot with feedforward 0.25, voltages far from its 24 V limit.</p>\n";
 }
 
 void joints_section(std::ostream& h, const json& s) {

@@ -1,7 +1,7 @@
 #pragma once
 /// The design options of every command that designs gains (`jointnet design`, `run`, `swap`,
-/// `bench delay`, `bench latency`): one helper, so that each command takes the same names, help
-/// and checks.
+/// `bench delay`, `bench latency`, and `jointnet-designer`'s design now): one helper, so that each
+/// command takes the same names, help and checks (the library jointnet::design_options).
 
 #include <CLI/CLI.hpp>
 
@@ -10,7 +10,7 @@
 
 #include "jointnet/designer/gain_source.hpp"
 
-namespace jointnet::cli {
+namespace jointnet::designer {
 
 /// Adds to `cmd`, filling `choice`:
 ///   METHOD_NAMES lmi|structured-h2  (`method_names` as CLI11 takes them, e.g. "--design-method"
@@ -22,7 +22,7 @@ namespace jointnet::cli {
 /// A bad value is a usage error naming the option and the value; the options that need
 /// structured-h2 are checked against the method by designer::design_options_for when the command
 /// designs. Returns the options added (for `excludes`, e.g. with `--gains`).
-std::vector<CLI::Option*> add_design_options(CLI::App& cmd, designer::DesignChoice& choice,
+std::vector<CLI::Option*> add_design_options(CLI::App& cmd, DesignChoice& choice,
                                              const std::string& method_names = "--design-method");
 
-}  // namespace jointnet::cli
+}  // namespace jointnet::designer

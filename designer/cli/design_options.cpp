@@ -3,24 +3,22 @@
 #include "jointnet/designer/design.hpp"
 #include "jointnet/error.hpp"
 
-namespace jointnet::cli {
+namespace jointnet::designer {
 
-std::vector<CLI::Option*> add_design_options(CLI::App& cmd, designer::DesignChoice& choice,
+std::vector<CLI::Option*> add_design_options(CLI::App& cmd, DesignChoice& choice,
                                              const std::string& method_names) {
   const std::string method_option = method_names.substr(0, method_names.find(','));
   std::vector<CLI::Option*> added;
   added.push_back(cmd.add_option_function<std::string>(
       method_names,
       [&choice, method_option](const std::string& s) {
-        choice.method = designer::parse_method(s, method_option);
+        choice.method = parse_method(s, method_option);
       },
       "decentralized gains by lmi (the paper's LMI-LQR, the default) | structured-h2 (the true "
       "H2 cost minimized over per-joint gains)"));
   added.push_back(cmd.add_option_function<std::string>(
       "--h2-start",
-      [&choice](const std::string& s) {
-        choice.h2_start = designer::parse_h2_start(s, "--h2-start");
-      },
+      [&choice](const std::string& s) { choice.h2_start = parse_h2_start(s, "--h2-start"); },
       "structured-h2 start: auto (the LMI up to 8 joints, else the per-joint LQR or, where it is "
       "unstable, another block-diagonal start; the default) | lmi | per-joint-lqr"));
   added.push_back(cmd.add_option_function<int>(
@@ -40,4 +38,4 @@ std::vector<CLI::Option*> add_design_options(CLI::App& cmd, designer::DesignChoi
   return added;
 }
 
-}  // namespace jointnet::cli
+}  // namespace jointnet::designer
