@@ -4,16 +4,17 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <sstream>
 #include <string>
-#include <utility>
-#include <vector>
 
 #include "jointnet/designer/errors.hpp"
 
 namespace jointnet::designer {
 namespace {
+
+using cd = std::complex<double>;
 
 double spectral_radius_of(const Eigen::MatrixXd& A) {
   Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
@@ -49,74 +50,27 @@ void check_square_pair(const char* what, const Eigen::MatrixXd& A, const Eigen::
   }
 }
 
-/// The diagonal blocks of a quasi upper triangular T (real Schur form): (first index, size 1 or
-/// 2), a 2×2 block wherever the subdiagonal entry is not zero. Throws SolverError if two such
-/// entries touch (not a real Schur form).
-std::vector<std::pair<Eigen::Index, Eigen::Index>> diagonal_blocks(const Eigen::MatrixXd& T) {
+/// X = T X Tᴴ + C for an upper-triangular T with |t_jj| < 1, column by column from the last
+/// (Kitagawa): (I − conj(t_jj) T) x_j = C_j + T Σ_{l>j} x_l conj(t_jl), each a back substitution
+/// by columns of T (contiguous).
+Eigen::MatrixXcd stein_upper(const Eigen::MatrixXcd& T, const Eigen::MatrixXcd& C) {
   const Eigen::Index N = T.rows();
-  std::vector<std::pair<Eigen::Index, Eigen::Index>> blocks;
-  for (Eigen::Index i = 0; i < N;) {
-    const bool pair = i + 1 < N && T(i + 1, i) != 0.0;
-    if (pair && i + 2 < N && T(i + 2, i + 1) != 0.0)
-      throw SolverError("real Schur form: two touching 2x2 blocks at row " + std::to_string(i), 1);
-    blocks.emplace_back(i, pair ? 2 : 1);
-    i += pair ? 2 : 1;
-  }
-  return blocks;
-}
-
-/// V ← T V for a quasi upper triangular T (its upper triangle and the subdiagonal of its 2×2
-/// blocks), without the zeros below.
-Eigen::MatrixXd quasi_upper_times(const Eigen::MatrixXd& T,
-                                  const std::vector<std::pair<Eigen::Index, Eigen::Index>>& blocks,
-                                  const Eigen::MatrixXd& V) {
-  Eigen::MatrixXd out = T.triangularView<Eigen::Upper>() * V;
-  for (const auto& [s, b] : blocks)
-    if (b == 2) out.row(s + 1) += T(s + 1, s) * V.row(s);
-  return out;
-}
-
-/// X = T X Tᵀ + C for a real quasi upper triangular T (the real Schur form, 1×1 and 2×2 diagonal
-/// blocks, spectral radius < 1), in real arithmetic: block column by block column from the last
-/// (Kitagawa's recursion), each a back substitution by row blocks. For block column J (columns
-/// of X_J, S = T_JJᵀ): X_J − T X_J S = C_J + T Σ_{L>J} X_L T_JLᵀ; for its row block K,
-/// X_K − T_KK X_K S = (that right-hand side)_K + Σ_{M>K} T_KM X_M S, a system of at most 4
-/// unknowns, (I − Sᵀ ⊗ T_KK) vec X_K = vec r.
-Eigen::MatrixXd stein_quasi_upper(const Eigen::MatrixXd& T, const Eigen::MatrixXd& C) {
-  const Eigen::Index N = T.rows();
-  const auto blocks = diagonal_blocks(T);
-  Eigen::MatrixXd X = Eigen::MatrixXd::Zero(N, N);
-  using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 4, 4>;
-  for (auto jb = blocks.rbegin(); jb != blocks.rend(); ++jb) {
-    const auto [sj, bj] = *jb;
-    const Eigen::Index m = N - sj - bj;
-    Eigen::MatrixXd rhs = C.middleCols(sj, bj);
+  Eigen::MatrixXcd X = Eigen::MatrixXcd::Zero(N, N);
+  Eigen::VectorXcd v(N), b(N);
+  for (Eigen::Index j = N - 1; j >= 0; --j) {
+    const Eigen::Index m = N - j - 1;
     if (m > 0) {
-      const Eigen::MatrixXd V = X.rightCols(m) * T.block(sj, sj + bj, bj, m).transpose();
-      rhs += quasi_upper_times(T, blocks, V);
+      v.noalias() = X.rightCols(m) * T.row(j).tail(m).adjoint();
+      b.noalias() = T.triangularView<Eigen::Upper>() * v;
+      b += C.col(j);
+    } else {
+      b = C.col(j);
     }
-    const Small S = T.block(sj, sj, bj, bj).transpose();
-    for (auto kb = blocks.rbegin(); kb != blocks.rend(); ++kb) {
-      const auto [sk, bk] = *kb;
-      if (bk == 1 && bj == 1) {
-        X(sk, sj) = rhs(sk, 0) / (1.0 - S(0, 0) * T(sk, sk));
-      } else {
-        const Small Tkk = T.block(sk, sk, bk, bk);
-        // (I − Sᵀ ⊗ T_KK) vec X_K = vec r_K, column-major vec.
-        const Eigen::Index q = bk * bj;
-        Small M = Small::Identity(q, q);
-        for (Eigen::Index c = 0; c < bj; ++c)
-          for (Eigen::Index d = 0; d < bj; ++d) M.block(c * bk, d * bk, bk, bk) -= S(d, c) * Tkk;
-        Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1> r(q);
-        for (Eigen::Index c = 0; c < bj; ++c) r.segment(c * bk, bk) = rhs.block(sk, c, bk, 1);
-        const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1> x = M.partialPivLu().solve(r);
-        for (Eigen::Index c = 0; c < bj; ++c) X.block(sk, sj + c, bk, 1) = x.segment(c * bk, bk);
-      }
-      // The rows above: a rank-b_K update, coefficient-wise (a GEMM's packing costs more here).
-      if (sk > 0) {
-        const Small Y = X.block(sk, sj, bk, bj) * S;
-        rhs.topRows(sk).noalias() += T.block(0, sk, sk, bk).lazyProduct(Y);
-      }
+    const cd c = std::conj(T(j, j));
+    for (Eigen::Index k = N - 1; k >= 0; --k) {
+      const cd xk = b(k) / (1.0 - c * T(k, k));
+      X(k, j) = xk;
+      if (k > 0) b.head(k) += (c * xk) * T.col(k).head(k);
     }
   }
   return X;
@@ -130,48 +84,26 @@ double relative_residual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X,
   return (X - AXA - W).norm() / scale;
 }
 
-/// The real Schur form A = U T Uᵀ (T quasi upper triangular, U orthogonal), checked, with its
-/// spectral radius (< 1 or InfeasibleError).
+/// The complex Schur form of A, checked, with its spectral radius (< 1 or InfeasibleError).
 struct SchurForm {
-  Eigen::MatrixXd T, U;
+  Eigen::MatrixXcd T, U;
   double rho = 0.0;
 };
 
-/// The largest |λ| of the 2×2 block [a b; c d].
-double block_radius(double a, double b, double c, double d) {
-  const double half = 0.5 * (a + d);
-  const double disc = 0.25 * (a - d) * (a - d) + b * c;
-  if (disc < 0.0) return std::sqrt(std::max(a * d - b * c, 0.0));  // a complex pair
-  const double r = std::sqrt(disc);
-  return std::max(std::abs(half + r), std::abs(half - r));
-}
-
 SchurForm schur_form(const Eigen::MatrixXd& A, const char* what) {
-  Eigen::RealSchur<Eigen::MatrixXd> schur(A);
+  Eigen::ComplexSchur<Eigen::MatrixXd> schur(A);
   if (schur.info() != Eigen::Success) {
     throw SolverError(std::string(what) + ": Schur decomposition did not converge", 1);
   }
   SchurForm f{schur.matrixT(), schur.matrixU(), 0.0};
-  const Eigen::Index N = f.T.rows();
-  if (N > 2) f.T.bottomLeftCorner(N - 2, N - 2).triangularView<Eigen::Lower>().setZero();
-  for (const auto& [i, b] : diagonal_blocks(f.T))
-    f.rho = std::max(
-        f.rho, b == 1 ? std::abs(f.T(i, i))
-                      : block_radius(f.T(i, i), f.T(i, i + 1), f.T(i + 1, i), f.T(i + 1, i + 1)));
+  for (Eigen::Index i = 0; i < f.T.rows(); ++i) f.rho = std::max(f.rho, std::abs(f.T(i, i)));
   if (!std::isfinite(f.rho)) f.rho = std::numeric_limits<double>::infinity();
   return f;
 }
 
-/// The largest spectral radius taken as stable: 1 less the eigenvalues' rounding error
-/// (≈ 100 ε ‖A‖_F), so that a marginal mode (an integrator, |λ| = 1 exactly) is never taken as
-/// stable because the Schur form rounded it to 1 − 2e-16.
-double stable_radius_limit(const Eigen::MatrixXd& A) {
-  return 1.0 - 100.0 * std::numeric_limits<double>::epsilon() * std::max(1.0, A.norm());
-}
-
 SchurForm stable_schur(const Eigen::MatrixXd& A, const char* what) {
   SchurForm f = schur_form(A, what);
-  if (!(f.rho < stable_radius_limit(A))) {
+  if (!(f.rho < 1.0)) {
     std::ostringstream os;
     os << what << ": the closed loop is not stable (spectral radius " << f.rho
        << " >= 1), so the steady-state covariance does not exist";
@@ -180,8 +112,8 @@ SchurForm stable_schur(const Eigen::MatrixXd& A, const char* what) {
   return f;
 }
 
-Eigen::MatrixXd symmetric_back(const Eigen::MatrixXd& U, const Eigen::MatrixXd& Xt) {
-  const Eigen::MatrixXd X = U * Xt * U.transpose();
+Eigen::MatrixXd real_symmetric(const Eigen::MatrixXcd& U, const Eigen::MatrixXcd& Xt) {
+  const Eigen::MatrixXd X = (U * Xt * U.adjoint()).real();
   return 0.5 * (X + X.transpose());
 }
 
@@ -199,7 +131,7 @@ void check_residual(const char* what, double r, double tol) {
 Eigen::MatrixXd solve_discrete_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& W) {
   check_square_pair("solve_discrete_lyapunov", A, W);
   const SchurForm f = stable_schur(A, "solve_discrete_lyapunov");
-  return symmetric_back(f.U, stein_quasi_upper(f.T, f.U.transpose() * W * f.U));
+  return real_symmetric(f.U, stein_upper(f.T, f.U.adjoint() * W.cast<cd>() * f.U));
 }
 
 LyapunovSolution solve_discrete_lyapunov_checked(const Eigen::MatrixXd& A, const Eigen::MatrixXd& W,
@@ -207,7 +139,7 @@ LyapunovSolution solve_discrete_lyapunov_checked(const Eigen::MatrixXd& A, const
   check_square_pair("solve_discrete_lyapunov", A, W);
   const SchurForm f = stable_schur(A, "solve_discrete_lyapunov");
   LyapunovSolution s;
-  s.X = symmetric_back(f.U, stein_quasi_upper(f.T, f.U.transpose() * W * f.U));
+  s.X = real_symmetric(f.U, stein_upper(f.T, f.U.adjoint() * W.cast<cd>() * f.U));
   s.spectral_radius = f.rho;
   s.relative_residual = relative_residual(A, s.X, W, false);
   check_residual("solve_discrete_lyapunov", s.relative_residual, tol);
@@ -220,13 +152,13 @@ LyapunovPair gramians_of(const SchurForm& f, const Eigen::MatrixXd& Acl, const E
                          const Eigen::MatrixXd& Wo, double tol) {
   LyapunovPair out;
   out.spectral_radius = f.rho;
-  out.P = symmetric_back(f.U, stein_quasi_upper(f.T, f.U.transpose() * Wc * f.U));
-  // L̃ = Tᵀ L̃ T + Uᵀ W_o U. With the flip F (reversed index order), T2 = F Tᵀ F is quasi upper
-  // triangular and X = F L̃ F solves X = T2 X T2ᵀ + F Uᵀ W_o U F.
-  const Eigen::MatrixXd T2 = f.T.transpose().reverse();
-  const Eigen::MatrixXd C2 = (f.U.transpose() * Wo * f.U).reverse();
-  const Eigen::MatrixXd Lt = stein_quasi_upper(T2, C2).reverse();
-  out.L = symmetric_back(f.U, Lt);
+  out.P = real_symmetric(f.U, stein_upper(f.T, f.U.adjoint() * Wc.cast<cd>() * f.U));
+  // L̃ = Tᴴ L̃ T + Uᴴ W_o U. With the flip F (reversed index order), T2 = F Tᴴ F is upper
+  // triangular and X = F L̃ F solves X = T2 X T2ᴴ + F Uᴴ W_o U F.
+  const Eigen::MatrixXcd T2 = f.T.adjoint().reverse();
+  const Eigen::MatrixXcd C2 = (f.U.adjoint() * Wo.cast<cd>() * f.U).reverse();
+  const Eigen::MatrixXcd Lt = stein_upper(T2, C2).reverse();
+  out.L = real_symmetric(f.U, Lt);
   out.residual_P = relative_residual(Acl, out.P, Wc, false);
   out.residual_L = relative_residual(Acl, out.L, Wo, true);
   check_residual("solve_closed_loop_gramians (P)", out.residual_P, tol);
@@ -249,7 +181,7 @@ LyapunovPair closed_loop_gramians_within(const Eigen::MatrixXd& Acl, const Eigen
   check_square_pair("closed_loop_gramians_within", Acl, Wc);
   check_square_pair("closed_loop_gramians_within", Acl, Wo);
   const SchurForm f = schur_form(Acl, "closed_loop_gramians_within");
-  if (!(f.rho < std::min(radius_limit, stable_radius_limit(Acl)))) {
+  if (!(f.rho < std::min(radius_limit, 1.0))) {
     LyapunovPair out;
     out.spectral_radius = f.rho;
     return out;
