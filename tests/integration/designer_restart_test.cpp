@@ -177,16 +177,23 @@ std::vector<std::string> designer_args(int domain = kDomain) {
           std::to_string(domain)};
 }
 
-TEST_F(DesignerRestart, RecoversTheRunningSetChecksTheNextSwapAgainstItAndNeverStalls) {
-  const fs::path& dir = sets().dir;
-  const std::string dom = std::to_string(kDomain);
+/// Agents 1..4 on `domain`, each logging to `<log_stem><j>.log`.
+std::vector<std::unique_ptr<deploy::ChildProcess>> start_agents(const std::string& domain,
+                                                                const fs::path& log_stem) {
   std::vector<std::unique_ptr<deploy::ChildProcess>> agents;
   for (int j = 1; j <= 4; ++j)
     agents.push_back(std::make_unique<deploy::ChildProcess>(
         "agent" + std::to_string(j),
-        std::vector<std::string>{JOINTNET_AGENT_EXE, "--joint", std::to_string(j), "--domain", dom,
-                                 "--status-period-ms", "50"},
-        dir / ("agent" + std::to_string(j) + ".log")));
+        std::vector<std::string>{JOINTNET_AGENT_EXE, "--joint", std::to_string(j), "--domain",
+                                 domain, "--status-period-ms", "50"},
+        log_stem.string() + std::to_string(j) + ".log"));
+  return agents;
+}
+
+TEST_F(DesignerRestart, RecoversTheRunningSetChecksTheNextSwapAgainstItAndNeverStalls) {
+  const fs::path& dir = sets().dir;
+  const std::string dom = std::to_string(kDomain);
+  std::vector<std::unique_ptr<deploy::ChildProcess>> agents = start_agents(dom, dir / "agent");
   auto first =
       std::make_unique<deploy::ChildProcess>("designer", designer_args(), dir / "designer1.log");
   Watcher w;
@@ -305,13 +312,8 @@ TEST_F(DesignerRestart, RecoversTheRunningSetChecksTheNextSwapAgainstItAndNeverS
 TEST_F(DesignerRestart, AFrozenDesignerReCreatesItsParticipantAndTheNextSwapRuns) {
   const fs::path& dir = sets().dir;
   const std::string dom = std::to_string(kFrozenDomain);
-  std::vector<std::unique_ptr<deploy::ChildProcess>> agents;
-  for (int j = 1; j <= 4; ++j)
-    agents.push_back(std::make_unique<deploy::ChildProcess>(
-        "agent" + std::to_string(j),
-        std::vector<std::string>{JOINTNET_AGENT_EXE, "--joint", std::to_string(j), "--domain", dom,
-                                 "--status-period-ms", "50"},
-        dir / ("frozen_agent" + std::to_string(j) + ".log")));
+  std::vector<std::unique_ptr<deploy::ChildProcess>> agents =
+      start_agents(dom, dir / "frozen_agent");
   deploy::ChildProcess designer("designer", designer_args(kFrozenDomain),
                                 dir / "frozen_designer.log");
   Watcher w(kFrozenDomain);

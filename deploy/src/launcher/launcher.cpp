@@ -53,6 +53,19 @@ std::vector<int> stop_together(const std::vector<std::unique_ptr<ChildProcess>>&
   return status;
 }
 
+/// Where phase `spec` is: the simulated time every one of the n agents has answered (the oldest
+/// newest tick of their status) against the phase's and the run's length.
+ProgressState phase_progress(const PhaseSpec& spec, const dds::StatusBoard& board, int n,
+                             double wall_s) {
+  std::uint64_t tick = ~std::uint64_t{0};
+  for (int j = 1; j <= n; ++j)
+    tick = std::min(tick, board.has(j) ? board.at(j).last_tick : std::uint64_t{0});
+  const double done = static_cast<double>(tick) * spec.period_s;
+  const double total = spec.run_total_s > 0.0 ? spec.run_total_s : spec.duration_s;
+  return {spec.index + 1,         spec.count, spec.name, done, spec.duration_s,
+          spec.run_done_s + done, total,      wall_s};
+}
+
 /// The JSON objects among the lines of `path` written so far (a plant's summary lines).
 std::vector<nlohmann::json> json_lines(const fs::path& path) {
   std::vector<nlohmann::json> out;
@@ -165,17 +178,8 @@ class Launcher::Phase {
     return *rc;
   }
 
-  /// Where the phase is: the simulated time every agent has answered (the oldest newest tick of
-  /// their status) against the phase's and the run's length.
   ProgressState progress_state(double wall_s) const {
-    std::uint64_t tick = ~std::uint64_t{0};
-    for (int j = 1; j <= l_.n_; ++j)
-      tick = std::min(tick, l_.conductor_->board().has(j) ? l_.conductor_->board().at(j).last_tick
-                                                          : std::uint64_t{0});
-    const double done = static_cast<double>(tick) * spec_.period_s;
-    const double total = spec_.run_total_s > 0.0 ? spec_.run_total_s : spec_.duration_s;
-    return {spec_.index + 1,         spec_.count, spec_.name, done, spec_.duration_s,
-            spec_.run_done_s + done, total,       wall_s};
+    return phase_progress(spec_, l_.conductor_->board(), l_.n_, wall_s);
   }
 
   /// Stops the agents and the designer, collects their last status, the trace and the plant's
@@ -462,14 +466,7 @@ class Launcher::Persistent {
     }
   }
   ProgressState progress_state(const PhaseSpec& spec, double wall_s) const {
-    std::uint64_t tick = ~std::uint64_t{0};
-    for (int j = 1; j <= l_.n_; ++j)
-      tick = std::min(tick, l_.conductor_->board().has(j) ? l_.conductor_->board().at(j).last_tick
-                                                          : std::uint64_t{0});
-    const double done = static_cast<double>(tick) * spec.period_s;
-    const double total = spec.run_total_s > 0.0 ? spec.run_total_s : spec.duration_s;
-    return {spec.index + 1,         spec.count, spec.name, done, spec.duration_s,
-            spec.run_done_s + done, total,      wall_s};
+    return phase_progress(spec, l_.conductor_->board(), l_.n_, wall_s);
   }
   /// After the last phase: the plant's exit, then the agents' and the designer's stop. Returns
   /// the nodes that ended with an unexpected status.
