@@ -48,8 +48,11 @@ def main() -> int:
     # jointnet run --on-fault continue (issue 12): the ticks a joint's drive went safe and resumed.
     faults = summary.get("faults", [])
     period = summary["sim_s"] / summary["ticks"] if summary.get("ticks") else 0.001
-    written = 0
-    for phase, joint, kind, fig_stats in wanted:
+    # Two processes (fork) draw the figures: they are independent, and drawing them is most of
+    # the script's time, which is part of a run's end-to-end time (issue 14).
+    pid = os.fork() if len(wanted) > 1 and (os.cpu_count() or 1) > 1 else -1
+    mine = wanted if pid < 0 else [w for i, w in enumerate(wanted) if (i % 2 == 0) == (pid > 0)]
+    for phase, joint, kind, fig_stats in mine:
         sel = phases == phase
         if not sel.any():
             continue
@@ -97,7 +100,12 @@ def main() -> int:
         fig.tight_layout()
         fig.savefig(os.path.join(run, f"{phase}_j{joint}.png"), dpi=85)
         plt.close(fig)
-        written += 1
+    if pid == 0:
+        os._exit(0)
+    if pid > 0 and os.waitpid(pid, 0)[1] != 0:
+        print("plot_run.py: the second drawing process failed", file=sys.stderr)
+        return 1
+    written = sum(os.path.exists(os.path.join(run, f"{w[0]}_j{w[1]}.png")) for w in wanted)
     if summary.get("mode") == "realtime" and plot_latency_histograms(run, summary):
         written += 1
     print(f"wrote {written} plots into {run}")

@@ -132,7 +132,7 @@ class PlantNode {
   /// of another session only after the last one has been silent for a while (AgentIntake, 20 ms):
   /// the wait for the phase's references is longer than that, and kSessionGap makes sure.
   void next_session(std::size_t p) {
-    static constexpr auto kSessionGap = std::chrono::milliseconds(50);
+    static constexpr auto kSessionGap = std::chrono::milliseconds(25);  // StateScreen: 20 ms
     std::this_thread::sleep_for(kSessionGap);
     dds_->status_pub.reset();  // retired by finish(); it reads the old session's mailbox
     status_write_ns_.clear();
