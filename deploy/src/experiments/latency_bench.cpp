@@ -193,14 +193,15 @@ std::vector<std::string> write_outputs(const LatencyBenchOptions& o, const json&
 
 }  // namespace
 
-QosChoice qos_choice(const std::string& transport, const std::string& reliability) {
+QosChoice qos_choice(const std::string& transport, const std::string& reliability, bool secure) {
   if (reliability != "reliable" && reliability != "best-effort")
     throw ConfigError("--reliability '" + reliability + "' must be reliable or best-effort");
   const bool best_effort = reliability == "best-effort";
-  if (transport == "shm") return {"shm_only", best_effort ? "best_effort" : "reliable"};
+  const std::string shm = secure ? dds::kDefaultParticipantProfile : "shm_only";
+  if (transport == "shm") return {shm, best_effort ? "best_effort" : "reliable"};
   if (transport == "udp") return {"udp_only", best_effort ? "best_effort" : "reliable"};
   if (transport == "datasharing")
-    return {"shm_only", best_effort ? "datasharing_best_effort" : "datasharing"};
+    return {shm, best_effort ? "datasharing_best_effort" : "datasharing"};
   throw ConfigError("--transport '" + transport + "' must be shm, udp or datasharing");
 }
 
@@ -279,7 +280,7 @@ LatencyBenchResult run_latency_bench(const LatencyBenchOptions& o) {
   const int n = plant::RobotModel::load(robot_path(o)).num_joints();
   std::optional<std::pair<int, int>> slow;
   if (!o.slow_agent.empty()) slow = parse_slow_agent(o.slow_agent, n);
-  QosChoice q = qos_choice(o.transport, o.reliability);
+  QosChoice q = qos_choice(o.transport, o.reliability, !o.secure.empty());
   if (!o.deploy_profile.empty()) q.profile = o.deploy_profile;
   const int domain = pick_domain(o.domain);
   fs::create_directories(o.out / "logs");

@@ -54,9 +54,13 @@ struct QosChoice {
   std::string variant;  ///< reliable (the default state_*/command_* profiles), best_effort, ...
 };
 /// shm → shm_only, udp → udp_only, datasharing → shm_only with a data-sharing variant;
-/// best-effort → the best-effort variant. Throws ConfigError naming --transport / --reliability
-/// on another value.
-QosChoice qos_choice(const std::string& transport, const std::string& reliability);
+/// best-effort → the best-effort variant. With `secure`, shm and datasharing use the default
+/// profile instead of shm_only (the data still goes through shared memory, discovery over UDP
+/// loopback): with shm_only, Fast DDS 2.9.1's security handshake between one pair of the six
+/// participants never finished in 2-4 of 6 secure runs (bench/RESULTS.md, session 7). Throws
+/// ConfigError naming --transport / --reliability on another value.
+QosChoice qos_choice(const std::string& transport, const std::string& reliability,
+                     bool secure = false);
 
 /// "J:US" → (J, US). Throws ConfigError naming --slow-agent unless 1 ≤ J ≤ n and
 /// 0 ≤ US ≤ 1000000.
