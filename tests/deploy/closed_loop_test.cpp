@@ -204,6 +204,26 @@ TEST(RuntimeClosedLoop, RejectsBadInputWithTheJointNamed) {
   EXPECT_THROW(deploy::run_closed_loop_in_process(arm(), d.gains, refs, o), plant::ConfigError);
 }
 
+/// What holds the arm at home: each joint's integrator state z0 with which its law gives the
+/// holding voltage (u = -K4 x_eq - Kz z0 = u0), and its reference at the equilibrium motor
+/// position.
+struct HomeHold {
+  std::vector<double> z0, offsets;
+};
+template <class Gains>
+HomeHold home_hold(const Gains& gains, const plant::Equilibrium& eq, int n) {
+  HomeHold h{std::vector<double>(static_cast<std::size_t>(n)),
+             std::vector<double>(static_cast<std::size_t>(n))};
+  for (int i = 0; i < n; ++i) {
+    const auto& k = gains[static_cast<std::size_t>(i)].k;
+    double k4x = 0.0;
+    for (int c = 0; c < 4; ++c) k4x += k[static_cast<std::size_t>(c)] * eq.x[c * n + i];
+    h.z0[static_cast<std::size_t>(i)] = -(eq.u[i] + k4x) / k[4];
+    h.offsets[static_cast<std::size_t>(i)] = eq.x[2 * n + i];
+  }
+  return h;
+}
+
 /// The linear discrete closed loop of the designer's augmented model (eq. 6) about the home
 /// equilibrium, with the same control law and initial state as the nonlinear run:
 ///   d(k+1) = A d(k) + B (u(k) - u0) + Br (r(k) - θ_eq),  d = per-joint [x - x_eq; z],
@@ -244,14 +264,7 @@ TEST(RuntimeClosedLoop, NonlinearStepStaysWithinTwoPercentOfTheLinearPrediction)
   // Start at the home equilibrium, each integrator where the controller gives the holding
   // voltage u0 (u = -K4 x_eq - Kz z0 = u0), and each reference at the equilibrium motor position:
   // then the home posture is an equilibrium of the nonlinear loop and the step is the only input.
-  std::vector<double> z0(static_cast<std::size_t>(n)), offsets(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    const auto& k = d.gains[static_cast<std::size_t>(i)].k;
-    double k4x = 0.0;
-    for (int c = 0; c < 4; ++c) k4x += k[static_cast<std::size_t>(c)] * eq.x[c * n + i];
-    z0[static_cast<std::size_t>(i)] = -(eq.u[i] + k4x) / k[4];
-    offsets[static_cast<std::size_t>(i)] = eq.x[2 * n + i];
-  }
+  const auto [z0, offsets] = home_hold(d.gains, eq, n);
   const double step = 1.0 * kDeg;
   const std::uint64_t ticks = 2000, start = 100;
   for (int j = -1; j < n; ++j) {  // each joint in turn, then all together
@@ -293,14 +306,7 @@ TEST(RuntimeClosedLoop, TheDesignedSettlingTimeIsTheNonlinearLoopsOwn) {
   const double T = robot.sample_period_s();
   const Eigen::VectorXd designed = designer::step_settling_time_s(d.model, d.design.K);
   const plant::Equilibrium eq = plant::linearize_at_home(robot).equilibrium;
-  std::vector<double> z0(static_cast<std::size_t>(n)), offsets(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) {  // start at home, holding it (as in the test above)
-    const auto& k = d.gains[static_cast<std::size_t>(i)].k;
-    double k4x = 0.0;
-    for (int c = 0; c < 4; ++c) k4x += k[static_cast<std::size_t>(c)] * eq.x[c * n + i];
-    z0[static_cast<std::size_t>(i)] = -(eq.u[i] + k4x) / k[4];
-    offsets[static_cast<std::size_t>(i)] = eq.x[2 * n + i];
-  }
+  const auto [z0, offsets] = home_hold(d.gains, eq, n);  // start at home, holding it
   const double step = 10.0 * kDeg;
   const std::uint64_t ticks = 6000, start = 100;
   for (int j = 0; j < n; ++j) {
