@@ -78,11 +78,15 @@ class AgentNode final : private dds::ReaderHook<dds::StateSample> {
       wake_.wait_until(seen, std::chrono::steady_clock::now() + std::chrono::nanoseconds(wait_ns));
     }
     dds_->states.set_hook(nullptr);
-    std::lock_guard lock(mutex_);
-    intake_.stop();
-    const dds::StatusSample& last = intake_.publish_status(dds::monotonic_ns());
-    dds_->status.write(last);
+    dds::StatusSample last;
+    {
+      std::lock_guard lock(mutex_);
+      intake_.stop();
+      last = intake_.publish_status(dds::monotonic_ns());
+      dds_->status.write(last);
+    }
     // Delivered before the participant goes: the launcher waits for every agent's "stopping".
+    // (Without the mutex: a listener still inside the hook must not hold up the acknowledgement.)
     dds_->status.wait_for_acknowledgments(std::chrono::milliseconds(500));
     log_.info("stopping on signal %d after %llu ticks", shutdown.signal(),
               static_cast<unsigned long long>(last.commands_published));
