@@ -137,7 +137,8 @@ TEST(JointnetRun, OneSetOfProcessesGivesTheTraceOfFreshProcessesPerPhase) {
             "--no-plots --processes " +
             std::string(mode) + " --domain " + std::to_string(domain) + " --out " + out.string());
     ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 6) << mode << ": " << r.output;
-    EXPECT_THAT(r.output, HasSubstr(std::string(mode) == "once" ? "for every phase" : "per phase"));
+    EXPECT_THAT(r.output, HasSubstr(std::string(mode) == "once" ? "designer for every phase"
+                                                                : "designer per phase;"));
     const auto s = read_json(out / "summary.json");
     EXPECT_EQ(s["processes"], mode);
     EXPECT_EQ(s["ticks"].get<int>(), 12000);

@@ -53,6 +53,32 @@ std::vector<int> stop_together(const std::vector<std::unique_ptr<ChildProcess>>&
   return status;
 }
 
+/// Stops `nodes` together and warns, with its log tail, of each one that ended otherwise than by
+/// that stop, except those `ended` marks (a fault already recorded). Returns how many it warned
+/// of.
+int stop_and_count_failures(const std::vector<std::unique_ptr<ChildProcess>>& nodes,
+                            std::chrono::milliseconds grace, const Progress& progress,
+                            const std::vector<bool>& ended = {}) {
+  const std::vector<int> status = stop_together(nodes, grace);
+  int failures = 0;
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    if (clean_stop(status[i]) || (i < ended.size() && ended[i])) continue;
+    progress.warn(nodes[i]->name() + " ended with status " + std::to_string(status[i]) +
+                  "; its log:\n" + nodes[i]->log_tail());
+    ++failures;
+  }
+  return failures;
+}
+
+/// Throws jointnet::Error naming the first of `nodes` that has ended, `when` and its log tail.
+void throw_if_any_ended(const std::vector<std::unique_ptr<ChildProcess>>& nodes,
+                        const std::string& when) {
+  for (const auto& c : nodes)
+    if (const auto rc = c->poll())
+      throw Error(ExitCode::kError, c->name() + " exited (status " + std::to_string(*rc) + ") " +
+                                        when + "; its log:\n" + c->log_tail());
+}
+
 /// Where phase `spec` is: the simulated time every one of the n agents has answered (the oldest
 /// newest tick of their status) against the phase's and the run's length.
 ProgressState phase_progress(const PhaseSpec& spec, const dds::StatusBoard& board, int n,
@@ -186,13 +212,7 @@ class Launcher::Phase {
   /// summary. Throws if the plant failed.
   PhaseRun finish(int plant_status) {
     PhaseRun r;
-    const std::vector<int> status = stop_together(nodes_, grace());
-    for (std::size_t i = 0; i < nodes_.size(); ++i) {
-      if (clean_stop(status[i]) || ended_[i]) continue;  // ended_: a fault already recorded
-      l_.progress_.warn(nodes_[i]->name() + " ended with status " + std::to_string(status[i]) +
-                        "; its log:\n" + nodes_[i]->log_tail());
-      ++r.process_failures;
-    }
+    r.process_failures = stop_and_count_failures(nodes_, grace(), l_.progress_, ended_);
     l_.conductor_->wait_quietly(agent_stopped, 2000ms);  // their last status, typed
     if (plant_status != 0)
       throw Error(ExitCode::kError, "the plant failed in phase " + spec_.name + " (exit " +
@@ -294,10 +314,7 @@ class Launcher::Phase {
   /// Throws Interrupted on Ctrl-C, std::runtime_error if an agent or the designer has ended.
   void check_nodes(const std::string& when) {
     l_.interruption_.check();
-    for (const auto& c : nodes_)
-      if (const auto rc = c->poll())
-        throw Error(ExitCode::kError, c->name() + " exited (status " + std::to_string(*rc) + ") " +
-                                          when + "; its log:\n" + c->log_tail());
+    throw_if_any_ended(nodes_, when);
   }
 
   Launcher& l_;
@@ -471,18 +488,11 @@ class Launcher::Persistent {
   /// After the last phase: the plant's exit, then the agents' and the designer's stop. Returns
   /// the nodes that ended with an unexpected status.
   int finish() {
-    int failures = 0;
     const int plant_status = plant_->stop(grace());
     if (plant_status != 0)
       throw Error(ExitCode::kError, "the plant ended with status " + std::to_string(plant_status) +
                                         "; its log:\n" + plant_->log_tail());
-    const std::vector<int> status = stop_together(nodes_, grace());
-    for (std::size_t i = 0; i < nodes_.size(); ++i) {
-      if (clean_stop(status[i])) continue;
-      l_.progress_.warn(nodes_[i]->name() + " ended with status " + std::to_string(status[i]) +
-                        "; its log:\n" + nodes_[i]->log_tail());
-      ++failures;
-    }
+    const int failures = stop_and_count_failures(nodes_, grace(), l_.progress_);
     l_.conductor_->wait_quietly(agent_stopped, 2000ms);  // their last status, typed
     return failures;
   }
@@ -494,10 +504,7 @@ class Launcher::Persistent {
       if (const auto rc = plant_->poll())
         throw Error(ExitCode::kError, "the plant ended (exit " + std::to_string(*rc) +
                                           ") before its phase; its log:\n" + plant_->log_tail());
-    for (const auto& c : nodes_)
-      if (const auto rc = c->poll())
-        throw Error(ExitCode::kError, c->name() + " exited (status " + std::to_string(*rc) +
-                                          ") during the run; its log:\n" + c->log_tail());
+    throw_if_any_ended(nodes_, "during the run");
   }
 
   Launcher& l_;
