@@ -4,12 +4,18 @@ joint of every phase, the reference and the link position over time (motor posit
 the voltage under it (sine tracking: the phase lag marked between a reference peak and the
 link's). Writes <phase>_j<i>.png into the folder, and for a realtime run latency_hist.png (the
 per-hop and loop latency histograms of every phase's trace, phases/*.trace.csv).
-Usage: plot_run.py RUN_DIR"""
+Usage: plot_run.py RUN_DIR [--start-when FILE]
+--start-when FILE: wait (after the imports) until FILE exists; `jointnet run` starts the script
+with the run, so that python's and matplotlib's start-up overlaps the run, and creates FILE when
+summary.json and trace.csv are written."""
 import csv
 import glob
+import io
 import json
 import os
+import re
 import sys
+import time
 
 import matplotlib
 
@@ -19,20 +25,19 @@ import numpy as np  # noqa: E402
 
 
 def main() -> int:
-    if len(sys.argv) != 2:
+    args = sys.argv[1:]
+    if len(args) == 3 and args[1] == "--start-when":
+        if not wait_for_file(args[2]):
+            return 3
+        args = args[:1]
+    if len(args) != 1:
         print(__doc__, file=sys.stderr)
         return 2
-    run = sys.argv[1]
+    run = args[0]
     with open(os.path.join(run, "summary.json")) as f:
         summary = json.load(f)
-    with open(os.path.join(run, "trace.csv")) as f:
-        reader = csv.reader(f)
-        header = next(reader)
-        rows = list(reader)
-    col = {h: i for i, h in enumerate(header)}
-    phases = np.array([r[0] for r in rows])
-    data = np.array([[float(x) if x not in ("", "nan") else np.nan for x in r[1:]] for r in rows])
-    c = {h: i - 1 for h, i in col.items() if i > 0}
+    header, phases, data = read_trace(os.path.join(run, "trace.csv"))
+    c = {h: i - 1 for i, h in enumerate(header) if i > 0}
     # Which joint is analysed in which phase: from the summary.
     wanted = []
     for j in summary["joints"]:
@@ -110,6 +115,34 @@ def main() -> int:
         written += 1
     print(f"wrote {written} plots into {run}")
     return 0
+
+
+def wait_for_file(path):
+    """Waits until `path` exists: True; False if the process that started us has gone."""
+    parent = os.getppid()
+    while not os.path.exists(path):
+        if os.getppid() != parent:
+            print(f"plot_run.py: the run ended before {path} was written", file=sys.stderr)
+            return False
+        time.sleep(0.005)
+    return True
+
+
+def read_trace(path):
+    """trace.csv as (header, the phase of every row, the numeric columns as a float array; an
+    empty cell is NaN). numpy's C parser: a paper run's 31 000 rows in ~0.1 s (the csv module and
+    float() per cell took 0.3 s, part of every run's end-to-end time, issue 14)."""
+    with open(path) as f:
+        header = f.readline().rstrip("\r\n").split(",")
+        text = f.read()
+    lines = text.splitlines()
+    phases = np.array([line.split(",", 1)[0] for line in lines])
+    if ",," in text or ",\n" in text or text.endswith(","):  # empty cells (a column some phase lacks)
+        text = re.sub(r",(?=,|$)", ",nan", text, flags=re.MULTILINE)
+    data = np.loadtxt(io.StringIO(text), delimiter=",", usecols=range(1, len(header)), ndmin=2)
+    if data.shape[0] != len(lines):
+        raise ValueError(f"{path}: {len(lines)} rows but {data.shape[0]} parsed")
+    return header, phases, data
 
 
 def mark_phase_lag(ax, t, r_deg, stats):

@@ -9,9 +9,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "jointnet/dds/status_board.hpp"
 #include "jointnet/deploy/analysis/format.hpp"
@@ -229,6 +232,53 @@ TEST(PlotScript, AMissingScriptIsAWarningNotAnError) {
   for (const char* f : {"b.png", "a.png", "c.txt"}) std::ofstream(dir / f) << "x";
   EXPECT_EQ(files_with_extension(dir, ".png"), (std::vector<std::string>{"a.png", "b.png"}));
   EXPECT_TRUE(files_with_extension(dir / "missing", ".png").empty());
+  std::filesystem::remove_all(dir);
+}
+
+// A run's plotter starts with the run (issue 14: its imports overlap the run) and draws only once
+// its start file exists; a trace with an empty cell (a column one phase lacks) still plots.
+TEST(PendingPlot, DrawsOnlyWhenLetGoAndReadsEmptyCells) {
+  if (::access("/usr/bin/python3", X_OK) != 0) GTEST_SKIP() << "no /usr/bin/python3";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("jointnet_pending_plot_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto start = dir / "plot.start";
+  {
+    PendingPlot plot("plot_run.py", {dir.string()}, dir / "plot.log", start);
+    // The outputs appear after the script started, as in a run.
+    std::ofstream(dir / "summary.json")
+        << R"({"experiment": "test", "mode": "lockstep", "sim_s": 0.4, "ticks": 400, )"
+        << R"("joints": [{"joint": 1, "step": {"phase": "step_j1", "overshoot_pct": 1.0, )"
+        << R"("settling_time_s": 0.2}}]})";
+    {
+      std::ofstream trace(dir / "trace.csv");
+      trace << "phase,tick,t,r1,q1,th1,m_q1,m_th1,u1\n";
+      for (int k = 0; k < 400; ++k)
+        trace << "step_j1," << k << "," << k * 1e-3 << ",0.1," << 0.1 * (1 - std::exp(-k / 50.0))
+              << ",0.1," << (k == 7 ? "" : "0.1") << ",0.1,0.5\n";
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    EXPECT_FALSE(std::filesystem::exists(dir / "step_j1_j1.png")) << "drew before it was let go";
+    const PlotRun r = plot.run();
+    EXPECT_TRUE(r.ok) << r.warning;
+    EXPECT_TRUE(std::filesystem::exists(dir / "step_j1_j1.png"));
+  }
+  EXPECT_FALSE(std::filesystem::exists(start));
+  std::filesystem::remove_all(dir);
+}
+
+// A run that fails before its outputs exist stops its waiting plotter and leaves no start file.
+TEST(PendingPlot, ANeverLetGoPlotterIsStoppedWithTheRun) {
+  if (::access("/usr/bin/python3", X_OK) != 0) GTEST_SKIP() << "no /usr/bin/python3";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("jointnet_pending_plot_stop_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto t0 = std::chrono::steady_clock::now();
+  { PendingPlot plot("plot_run.py", {dir.string()}, dir / "plot.log", dir / "plot.start"); }
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(3));
+  EXPECT_FALSE(std::filesystem::exists(dir / "plot.start"));
+  const PendingPlot missing("no_such_plot.py", {dir.string()}, dir / "plot.log", dir / "x");
   std::filesystem::remove_all(dir);
 }
 

@@ -6,6 +6,7 @@
 
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <csignal>
@@ -120,6 +121,21 @@ TEST(JointnetRun, PaperExperimentInLockstepPassesEveryCheck) {
     EXPECT_TRUE(fs::exists(out / png) || !fs::exists("/usr/bin/python3")) << png;
   }
   EXPECT_TRUE(fs::exists(out / "report.md"));
+  // Where the run's wall time went (issue 14, target 5): its stages in order, design to report.
+  ASSERT_TRUE(s["timeline_s"].is_array()) << s.dump();
+  std::vector<std::string> stages;
+  double last = 0.0;
+  for (const auto& m : s["timeline_s"]) {
+    stages.push_back(m["what"].get<std::string>());
+    EXPECT_GE(m["at_s"].get<double>(), last) << m.dump();
+    last = m["at_s"].get<double>();
+  }
+  for (const char* stage :
+       {"gains designed", "launcher ready", "processes started", "phase 1 ready", "phase 5 summary",
+        "processes stopped", "launcher closed", "summary and trace written", "report written"})
+    EXPECT_NE(std::find(stages.begin(), stages.end(), stage), stages.end()) << stage;
+  EXPECT_GE(last, s["launcher_wall_s"].get<double>());
+  EXPECT_FALSE(fs::exists(out / "logs" / "plot.start"));
   EXPECT_EQ(count_nodes(191), 0);
   fs::remove_all(out);
 }

@@ -50,9 +50,11 @@ struct Phases {
 /// Every phase of `exp` through one launcher (its participant and shared-memory files are gone
 /// when this returns).
 Phases run_phases(const RunOptions& o, const LaunchOptions& launch, const Experiment& exp, int n,
-                  const fs::path& gains, Interruption& stop) {
+                  const fs::path& gains, Interruption& stop, Timeline& timeline) {
   const bool once = processes_once(launch, o.hooks.before_plant || o.hooks.while_running);
   Launcher launcher(launch, n, o.out, gains, stop);
+  timeline.mark("launcher ready");
+  launcher.set_timeline(&timeline);
   Progress(o.quiet).line("experiment " + exp.name + ": " + std::to_string(exp.phases.size()) +
                          " phase(s), " + format_number(exp.duration_s(), 6) +
                          " s of simulated time, mode " + launch.mode + ", DDS domain " +
@@ -130,26 +132,41 @@ nlohmann::json run_summary(const RunOptions& o, const Experiment& exp,
   return s;
 }
 
-std::vector<std::string> write_run_outputs(const RunOptions& o, const nlohmann::json& s,
-                                           const std::vector<PhaseResult>& results) {
-  {
+std::vector<std::string> write_run_outputs(const RunOptions& o, nlohmann::json& s,
+                                           const std::vector<PhaseResult>& results,
+                                           Timeline* timeline, PendingPlot* plotter) {
+  const auto mark = [timeline](const std::string& what) {
+    if (timeline) timeline->mark(what);
+  };
+  const auto write_summary = [&o, &s] {
     std::ofstream js(o.out / "summary.json");
     js << s.dump(1) << "\n";
     if (!js) throw ConfigError((o.out / "summary.json").string() + ": write failed");
-  }
+  };
+  write_summary();
   write_merged_trace(o.out / "trace.csv", results);
+  mark("summary and trace written");
   std::vector<std::string> plots;
   if (!o.no_plots) {
-    const PlotRun p = run_plot_script("plot_run.py", {o.out.string()}, o.out / "logs" / "plot.log");
+    const PlotRun p =
+        plotter ? plotter->run()
+                : run_plot_script("plot_run.py", {o.out.string()}, o.out / "logs" / "plot.log");
     if (!p.ok) Progress(o.quiet).warn(p.warning);
     plots = files_with_extension(o.out, ".png");
+    mark("plots drawn");
   }
   write_report_md(o.out, s, plots);
   write_report_html(o.out, s, plots);
+  mark("report written");
+  if (timeline) {
+    s["timeline_s"] = timeline->to_json();
+    write_summary();
+  }
   return plots;
 }
 
 RunOutcome run_experiment(const RunOptions& o, Interruption* interruption) {
+  Timeline timeline;
   LaunchOptions launch = o.launch;
   launch.quiet = o.quiet;
   validate(launch);
@@ -168,16 +185,25 @@ RunOutcome run_experiment(const RunOptions& o, Interruption* interruption) {
   const designer::GainSet gain_set =
       designer::gain_set_for(model, launch.robot, {o.gains, "", o.design_set, o.design});
   designer::write_gains_yaml(gains_path, gain_set);
+  timeline.mark(o.gains.empty() ? "gains designed" : "gains read");
   if (o.gains.empty())
     progress.line("designed decentralized gains (" + design_text(o.design) +
                   "): " + gains_path.string());
   const std::string short_windows = short_step_window_warning(o, exp, model, gain_set);
   if (!short_windows.empty()) progress.warn(short_windows);
 
+  // The plotter starts now and waits for the outputs (its start-up overlaps the run).
+  std::optional<PendingPlot> plotter;
+  if (!o.no_plots) {
+    fs::create_directories(o.out / "logs");
+    plotter.emplace("plot_run.py", std::vector<std::string>{o.out.string()},
+                    o.out / "logs" / "plot.log", o.out / "logs" / "plot.start");
+  }
   std::optional<Interruption> own;
   Interruption& stop = interruption ? *interruption : own.emplace();
   const auto run_start = std::chrono::steady_clock::now();
-  Phases phases = run_phases(o, launch, exp, n, gains_path, stop);
+  Phases phases = run_phases(o, launch, exp, n, gains_path, stop, timeline);
+  timeline.mark("launcher closed");
   outcome.results = std::move(phases.results);
   const Eigen::VectorXd vmax = model.voltage_limit();
   outcome.summary = run_summary(
@@ -185,7 +211,8 @@ RunOutcome run_experiment(const RunOptions& o, Interruption* interruption) {
       phases.failures,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count());
   outcome.summary["processes"] = phases.once ? "once" : "per-phase";
-  outcome.plots = write_run_outputs(o, outcome.summary, outcome.results);
+  outcome.plots = write_run_outputs(o, outcome.summary, outcome.results, &timeline,
+                                    plotter ? &*plotter : nullptr);
   if (o.print_summary) {
     print_summary_table(std::cout, outcome.summary);
     std::cout << "\nwrote " << (o.out / "summary.json").string()

@@ -398,15 +398,19 @@ class Launcher::Persistent {
         start("designer", designer_command(l_.designer_exe_, l_.options_, l_.domain_, l_.gains_),
               "designer");
         start_plant();  // it waits until every agent runs the phase's reference and gains
+        l_.mark("processes started");
       }
       const auto setup = std::chrono::seconds(l_.options_.setup_timeout_s);
       const auto version = static_cast<std::uint32_t>(spec.index + 1);
       c.publish_references(spec.references, version, setup, guard);
       c.wait_for_all([version](const dds::StatusSample& s) { return agent_ready(s, version); },
                      "reference v" + std::to_string(version) + " and active gains", setup, guard);
+      const std::string phase = "phase " + std::to_string(spec.index + 1);
+      l_.mark(phase + " ready");
       l_.progress_.print(" running");
       const auto t0 = Clock::now();
       const nlohmann::json summary = wait_for_phase(spec, t0);
+      l_.mark(phase + " summary");
       PhaseRun r;
       const fs::path trace = l_.out_ / "phases" / (spec.tag() + ".trace.csv");
       fs::rename(l_.out_ / "phases" / ("phase" + std::to_string(spec.index + 1) + ".trace.csv"),
@@ -415,7 +419,11 @@ class Launcher::Persistent {
       r.trace = read_trace_csv(trace);
       r.plant_summary = summary;
       r.wall_s = summary.contains("wall_s") ? summary["wall_s"].get<double>() : seconds_since(t0);
-      if (spec.index + 1 == specs_.size()) r.process_failures = finish();
+      l_.mark(phase + " trace read");
+      if (spec.index + 1 == specs_.size()) {
+        r.process_failures = finish();
+        l_.mark("processes stopped");
+      }
       for (int j = 1; j <= l_.n_; ++j) {
         const auto i = static_cast<std::size_t>(j - 1);
         const dds::StatusSample now = c.board().at(j);
@@ -488,11 +496,12 @@ class Launcher::Persistent {
   /// After the last phase: the plant's exit, then the agents' and the designer's stop. Returns
   /// the nodes that ended with an unexpected status.
   int finish() {
+    plant_->signal(SIGTERM);  // the plant and the other nodes shut down in parallel
+    const int failures = stop_and_count_failures(nodes_, grace(), l_.progress_);
     const int plant_status = plant_->stop(grace());
     if (plant_status != 0)
       throw Error(ExitCode::kError, "the plant ended with status " + std::to_string(plant_status) +
                                         "; its log:\n" + plant_->log_tail());
-    const int failures = stop_and_count_failures(nodes_, grace(), l_.progress_);
     l_.conductor_->wait_quietly(agent_stopped, 2000ms);  // their last status, typed
     return failures;
   }
@@ -523,14 +532,19 @@ std::vector<PhaseRun> Launcher::run_phases_once(const std::vector<PhaseSpec>& ph
 PhaseRun Launcher::run_phase(const PhaseSpec& spec, const PhaseHooks& hooks) {
   progress_.print("phase " + std::to_string(spec.index + 1) + "/" + std::to_string(spec.count) +
                   " " + spec.name + ": starting " + std::to_string(n_ + 2) + " processes ...");
+  const std::string name = "phase " + std::to_string(spec.index + 1);
   Phase phase(*this, spec);
   PhaseContext ctx{spec, n_, domain_, conductor_->participant(), conductor_->board()};
   phase.set_up();
+  mark(name + " ready");
   if (hooks.before_plant) hooks.before_plant(ctx);
   phase.start_plant();
   progress_.print(" running");
   const int plant_status = phase.supervise(hooks, ctx);
-  return phase.finish(plant_status);
+  mark(name + " plant ended");
+  PhaseRun run = phase.finish(plant_status);
+  mark(name + " processes stopped");
+  return run;
 }
 
 }  // namespace jointnet::deploy

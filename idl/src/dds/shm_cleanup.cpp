@@ -1,21 +1,82 @@
 #include "jointnet/dds/shm_cleanup.hpp"
 
 #include <fcntl.h>
+#include <spawn.h>
 #include <sys/file.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iterator>
 #include <string>
 #include <system_error>
+#include <vector>
 
 namespace jointnet::dds {
 
+namespace {
+
+/// `name` found in $PATH (the first executable match), else empty.
+std::string find_in_path(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::string dirs = path ? path : "/usr/bin:/bin";
+  std::size_t start = 0;
+  while (start <= dirs.size()) {
+    const std::size_t end = std::min(dirs.find(':', start), dirs.size());
+    const std::string dir = dirs.substr(start, end - start);
+    const std::string candidate = (dir.empty() ? "." : dir) + "/" + name;
+    if (::access(candidate.c_str(), X_OK) == 0) return candidate;
+    start = end + 1;
+  }
+  return "";
+}
+
+/// True if `script` starts with a "#!" line naming python3 (the fastdds tool's
+/// "#!/usr/bin/env python3").
+bool is_python3_script(const std::string& script) {
+  std::ifstream in(script);
+  std::string first;
+  std::getline(in, first);
+  return first.rfind("#!", 0) == 0 && first.find("python3") != std::string::npos;
+}
+
+}  // namespace
+
 bool clean_shm() noexcept {
-  const int rc = std::system("fastdds shm clean >/dev/null 2>&1");
-  return rc == 0;
+  try {
+    const std::string tool = find_in_path("fastdds");
+    if (tool.empty()) return false;
+    // Debian's fastdds-tools is a Python script for Debian's python3; run it with that
+    // interpreter when it exists, not with whatever `env python3` finds first on $PATH (a pyenv
+    // shim alone costs ~0.2 s per call, and the launcher and the tests call this often).
+    const std::string debian_python = "/usr/bin/python3";
+    std::vector<std::string> args;
+    if (::access(debian_python.c_str(), X_OK) == 0 && is_python3_script(tool))
+      args = {debian_python, tool, "shm", "clean"};
+    else
+      args = {tool, "shm", "clean"};
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    if (posix_spawn_file_actions_init(&actions) != 0) return false;
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+    pid_t pid = -1;
+    const int spawned = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    if (spawned != 0) return false;
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0)
+      if (errno != EINTR) return false;
+    return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  } catch (...) {
+    return false;
+  }
 }
 
 DeadShmPortGuard::DeadShmPortGuard(int domain) noexcept {

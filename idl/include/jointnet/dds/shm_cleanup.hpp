@@ -9,7 +9,9 @@ namespace jointnet::dds {
 
 /// Runs `fastdds shm clean`, which removes the /dev/shm/fastrtps_* segments and port files that no
 /// live process holds (a live participant's files are kept, so it is safe while other tests run).
-/// Returns true if the tool ran and exited 0. Never throws.
+/// The tool is found on $PATH and, being a python3 script, run with /usr/bin/python3 when that
+/// exists (Debian's interpreter for Debian's fastdds-tools), without a shell. Returns true if the
+/// tool ran and exited 0. Never throws.
 bool clean_shm() noexcept;
 
 /// Holds, while it lives, the lock files of the shared-memory ports of DDS domain `domain` that a

@@ -16,6 +16,8 @@
 #include "jointnet/deploy/launcher/interruption.hpp"
 #include "jointnet/deploy/launcher/launcher.hpp"
 #include "jointnet/deploy/launcher/node_commands.hpp"
+#include "jointnet/deploy/launcher/plot.hpp"
+#include "jointnet/deploy/launcher/timeline.hpp"
 #include "jointnet/designer/design.hpp"
 #include "jointnet/designer/gain_source.hpp"
 
@@ -71,8 +73,13 @@ nlohmann::json run_summary(const RunOptions& options, const Experiment& experime
                            int process_failures, double launcher_wall_s);
 
 /// Writes summary.json, trace.csv, the plots (unless no_plots) and report.md into options.out;
-/// returns the PNG names. Plot failures are warnings, not errors.
-std::vector<std::string> write_run_outputs(const RunOptions& options, const nlohmann::json& summary,
-                                           const std::vector<PhaseResult>& results);
+/// returns the PNG names. Plot failures are warnings, not errors. With a timeline, marks each
+/// output written and, at the end, stores the whole timeline as summary["timeline_s"] (and
+/// writes summary.json again with it). With a plotter (started with the run), it draws the plots
+/// instead of a fresh plot_run.py.
+std::vector<std::string> write_run_outputs(const RunOptions& options, nlohmann::json& summary,
+                                           const std::vector<PhaseResult>& results,
+                                           Timeline* timeline = nullptr,
+                                           PendingPlot* plotter = nullptr);
 
 }  // namespace jointnet::deploy

@@ -26,6 +26,7 @@
 #include "jointnet/deploy/launcher/interruption.hpp"
 #include "jointnet/deploy/launcher/node_commands.hpp"
 #include "jointnet/deploy/launcher/progress.hpp"
+#include "jointnet/deploy/launcher/timeline.hpp"
 
 namespace jointnet::deploy {
 
@@ -112,6 +113,10 @@ class Launcher {
 
   int domain() const noexcept { return domain_; }
 
+  /// Marks the run's stages (processes started, each phase ready / running / done, stopped) on
+  /// `timeline` from now on (nullptr: none). The timeline must outlive the launcher's runs.
+  void set_timeline(Timeline* timeline) noexcept { timeline_ = timeline; }
+
   /// Runs one phase with fresh processes. Throws Interrupted on Ctrl-C, TimeoutError when set-up
   /// times out, jointnet::Error when a node exits early or the plant fails (with the node's
   /// log tail); every process of the phase has been stopped when it throws. With on_fault
@@ -143,6 +148,10 @@ class Launcher {
   std::filesystem::path agent_exe_, plant_exe_, designer_exe_;
   std::unique_ptr<Conductor> conductor_;
   Progress progress_;
+  Timeline* timeline_ = nullptr;
+  void mark(const std::string& what) {
+    if (timeline_) timeline_->mark(what);
+  }
 };
 
 }  // namespace jointnet::deploy
