@@ -5,6 +5,9 @@
 # (--processes per-phase, the baseline), ROUNDS interleaved rounds; `once` also without plots.
 #   bench/experiment_bench.sh BUILD_DIR DOMAIN [ROUNDS] [OUT_DIR] [SUMMARY_MD]
 # Prints a Markdown row per run and the medians; SUMMARY_MD: append the `make bench` row.
+# The stage columns come from summary.json's timeline_s: start-up (the command's start to every
+# agent running phase 1), phases (to the last phase's end), stop (the nodes' shutdown), outputs
+# (summary, trace, plots and report) and exit (the report written to the command's exit).
 set -euo pipefail
 build=${1:?build dir}; domain=${2:?domain}; rounds=${3:-3}
 out=${4:-$(mktemp -d /tmp/jointnet_experiment_bench.XXXXXX)}; summary_md=${5:-}
@@ -26,8 +29,20 @@ done
 import json, statistics, sys
 out, rounds, summary_md, ways = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4:]
 rows = {w: [] for w in ways}
-print("| round | way | end to end s | × real time (31 s) | the plants' loops s | launcher s | checks | load 1 min |")
-print("|---|---|---:|---:|---:|---:|---|---|")
+def stages(s, total):
+    """summary.json's timeline_s as (start-up to phase 1 ready, the phases, the stop, the
+    outputs, the exit after the report) in s; None where a mark is missing."""
+    t = {m["what"]: m["at_s"] for m in s.get("timeline_s", [])}
+    n = len(s.get("phases", [])) or 5
+    last = t.get(f"phase {n} summary", t.get(f"phase {n} plant ended"))
+    try:
+        return (t["phase 1 ready"], last - t["phase 1 ready"], t["processes stopped"] - last,
+                t["report written"] - t["launcher closed"], total - t["report written"])
+    except (KeyError, TypeError):
+        return None
+print("| round | way | end to end s | × real time (31 s) | the plants' loops s | launcher s | "
+      "start-up s | phases s | stop s | outputs s | exit s | checks | load 1 min |")
+print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|")
 for r in range(1, rounds + 1):
     for w in ways:
         t0, t1 = (float(x) for x in open(f"{out}/r{r}.{w}.time").read().split())
@@ -37,14 +52,17 @@ for r in range(1, rounds + 1):
         except OSError:
             print(f"| {r} | {w} | FAILED | | | | | |"); continue
         sim = s["ticks"] * 0.001
-        rows[w].append((t1 - t0, sim / (t1 - t0), s["wall_s"], s["launcher_wall_s"]))
+        st = stages(s, t1 - t0) or (float("nan"),) * 5
+        rows[w].append((t1 - t0, sim / (t1 - t0), s["wall_s"], s["launcher_wall_s"], *st))
         print(f"| {r} | {w} | {t1 - t0:.2f} | {sim / (t1 - t0):.2f} | {s['wall_s']:.2f} | "
-              f"{s['launcher_wall_s']:.2f} | {'passed' if s['checks']['passed'] else 'FAILED'} | {load[0]}→{load[1]} |")
+              f"{s['launcher_wall_s']:.2f} | " + " | ".join(f"{x:.2f}" for x in st) +
+              f" | {'passed' if s['checks']['passed'] else 'FAILED'} | {load[0]}→{load[1]} |")
 med = {w: [statistics.median(c) for c in zip(*rows[w])] for w in ways if rows[w]}
 for w in ways:
     if w in med:
         m = med[w]
-        print(f"| **median** | {w} | {m[0]:.2f} | **{m[1]:.2f}** | {m[2]:.2f} | {m[3]:.2f} | | |")
+        print(f"| **median** | {w} | {m[0]:.2f} | **{m[1]:.2f}** | {m[2]:.2f} | {m[3]:.2f} | " +
+              " | ".join(f"{x:.2f}" for x in m[4:9]) + " | | |")
 if "once" in med and "per-phase" in med:
     ratio = med["once"][0] / med["per-phase"][0]
     print(f"SUMMARY once={med['once'][0]:.2f}s ({med['once'][1]:.2f}x real time) "

@@ -325,6 +325,15 @@ TEST_F(Swap, RealtimeRefusalsAbortRetryAndRestartKeepEveryJointOnOneVersion) {
            "bounds");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_THAT(r.err, HasSubstr("exceeds the bound |Kp| <= 1"));
+  // A redesign (--set) runs in a child process while the client discovers the designer node
+  // (issue 14, target 4): its errors and its check's refusal come back as they were.
+  r = swap(kDomain, {"--set", "Q5=abc"}, dir, "set_bad");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("abc"));
+  EXPECT_THAT(r.err, HasSubstr("Q5"));
+  r = swap(kDomain, {"--set", "Q5=2", "--bounds", "1,150,2000,10,5"}, dir, "set_bounds");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("exceeds the bound |Kp| <= 1"));
   // The designer node checks on its own too (a client that skips the checks): raw requests.
   {
     dds::SwapRequestSample req;
@@ -416,6 +425,23 @@ TEST_F(Swap, RealtimeRefusalsAbortRetryAndRestartKeepEveryJointOnOneVersion) {
       << w.describe() << agents[1]->log_tail();
   EXPECT_THAT(slurp(dir / "agent2b.log"), ::testing::Not(HasSubstr("accepted gains v1")));
 
+  // 5. A redesign with --set commits: v4, designed in the client's child process, saved too.
+  r = swap(kDomain,
+           {"--set", "Q5=2", "--gains-out", (dir / "q5.yaml").string(), "--lead-ticks", "200",
+            "--stage-timeout-ms", "5000"},
+           dir, "set_commit");
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  EXPECT_EQ(field(r.out, "version"), 4u) << r.out;
+  const std::uint64_t tick4 = field(r.out, "activation_tick");
+  ASSERT_GT(tick4, tick);
+  EXPECT_TRUE(fs::exists(dir / "q5.yaml"));
+  ASSERT_TRUE(w.wait_all(
+      [&](const dds::StatusSample& s) {
+        return s.active_version == 4 && s.active_since_tick == tick4;
+      },
+      3s))
+      << w.describe();
+
   // The plant runs until stopped (a fixed duration raced the steps above on a loaded machine);
   // SIGTERM ends its run cleanly, with the trace written.
   plant.signal(SIGTERM);
@@ -423,8 +449,8 @@ TEST_F(Swap, RealtimeRefusalsAbortRetryAndRestartKeepEveryJointOnOneVersion) {
   ASSERT_TRUE(prc.has_value()) << plant.log_tail();
   EXPECT_EQ(*prc, 130) << plant.log_tail();  // stopped by a signal, trace and summary written
   const deploy::Trace t = deploy::read_trace_csv(trace);
-  // Per tick: the versions of the joints that answered are all equal; v2 never ran; v3 started
-  // on every joint exactly at the activation tick.
+  // Per tick: the versions of the joints that answered are all equal; v2 never ran; v3 and v4
+  // started on every joint exactly at their activation ticks.
   std::size_t rows_v1 = 0, rows_v3 = 0;
   for (std::size_t k = 0; k < t.rows; ++k) {
     const auto row = static_cast<Eigen::Index>(k);
@@ -433,7 +459,7 @@ TEST_F(Swap, RealtimeRefusalsAbortRetryAndRestartKeepEveryJointOnOneVersion) {
       const std::int64_t g = t.gains_version(row, i);
       if (g == 0) continue;  // no command recorded for this tick (missed or agent restarting)
       ASSERT_NE(g, 2) << "tick " << k;
-      ASSERT_EQ(g, k < tick ? 1 : 3) << "tick " << k << " joint " << i + 1;
+      ASSERT_EQ(g, k < tick ? 1 : k < tick4 ? 3 : 4) << "tick " << k << " joint " << i + 1;
       if (v != 0) {
         ASSERT_EQ(g, v) << "two versions at tick " << k;
       }
