@@ -467,7 +467,7 @@ class Launcher::Persistent {
   /// a failed phase.
   nlohmann::json wait_for_phase(const PhaseSpec& spec, Clock::time_point t0) {
     int updates = 0;
-    for (;;) {
+    for (bool plant_ended = false;;) {
       const std::vector<nlohmann::json> lines = json_lines(plant_json_);
       if (lines.size() > spec.index) {
         const nlohmann::json& j = lines[spec.index];
@@ -477,10 +477,16 @@ class Launcher::Persistent {
                                             "); its log:\n" + plant_->log_tail());
         return j;
       }
-      if (const auto rc = plant_->wait_for(20ms))
-        throw Error(ExitCode::kError, "the plant ended (exit " + std::to_string(*rc) +
-                                          ") in phase " + spec.name + "; its log:\n" +
-                                          plant_->log_tail());
+      if (plant_ended)  // and its lines, read after it ended, do not have this phase's
+        throw Error(ExitCode::kError,
+                    "the plant ended (exit " + std::to_string(plant_->poll().value_or(-1)) +
+                        ") in phase " + spec.name + "; its log:\n" + plant_->log_tail());
+      // After the last phase the plant prints its summary line and exits at once: read its
+      // lines once more after it ended.
+      if (plant_->wait_for(20ms)) {
+        plant_ended = true;
+        continue;
+      }
       check_nodes();
       l_.conductor_->poll();
       const double elapsed = seconds_since(t0);

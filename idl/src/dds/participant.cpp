@@ -5,6 +5,7 @@
 #include "jointnet/paths.hpp"
 
 #include <time.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstdlib>
@@ -13,10 +14,39 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
+#include <memory>
 
 namespace jointnet::dds {
 
 namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+
+/// Fast DDS 2.9.1's DomainParticipantFactory destructor, run among the static destructors at
+/// process exit, sleeps 100 ms before it stops Fast DDS's log thread
+/// (src/cpp/fastdds/domain/DomainParticipantFactory.cpp): every jointnet process that used DDS
+/// took 100 ms longer to exit (a node's stop, a run's end, each step of a test). Every
+/// jointnet::dds::Participant deletes its DomainParticipant itself, so nothing is left for that
+/// destructor to wait for: an extra reference to the factory, never released, keeps it from
+/// running, and an exit handler flushes Fast DDS's log instead, so no message it queued is lost.
+/// (A participant still alive at exit is then not deleted by Fast DDS: none should be.)
+void skip_the_factorys_exit_sleep(fdds::DomainParticipantFactory&) {
+  static const bool done = [] {
+    static auto* keep = new std::shared_ptr<fdds::DomainParticipantFactory>(
+        fdds::DomainParticipantFactory::get_shared_instance());
+    (void)keep;
+    static const pid_t owner = ::getpid();
+    // Not in a forked child that exits (e.g. a solver's exit()): it has no log thread to wait for.
+    std::atexit([] {
+      if (::getpid() == owner) fdds::Log::Flush();
+    });
+    return true;
+  }();
+  (void)done;
+}
+
+}  // namespace
 
 std::int64_t monotonic_ns() noexcept {
   timespec ts{};
@@ -174,6 +204,7 @@ Participant::Participant(const ParticipantOptions& options)
       variant_(resolve_qos_variant(options.qos_variant)),
       impairment_(options.impairment) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
+  skip_the_factorys_exit_sleep(*factory);
   if (factory->load_XML_profiles_file(qos_file_.string()) != ReturnCode_t::RETCODE_OK)
     throw ConfigError("QoS profile file " + qos_file_.string() +
                       " could not be loaded (Fast DDS rejected the XML; see its log above)");
