@@ -228,6 +228,32 @@ TEST(LatencyBench, TheTableHasEveryHopTheFloorAndTheRatio) {
   EXPECT_THAT(t, ::testing::Not(HasSubstr("WARNING")));
 }
 
+// The floor of target 3 is bracketed: the mean of the ping-pongs before and after the loop, each
+// ratio also shown (a lone ping-pong's p50 moves between runs on a shared machine).
+TEST(LatencyBench, TheFloorIsTheMeanOfThePingPongsBeforeAndAfterTheLoop) {
+  const nlohmann::json before = {{"p50", 100.0}}, after = {{"p50", 60.0}};
+  EXPECT_DOUBLE_EQ(bracketed_floor(before, after)["p50"].get<double>(), 80.0);
+  EXPECT_DOUBLE_EQ(bracketed_floor(before, nlohmann::json())["p50"].get<double>(), 100.0);
+  EXPECT_TRUE(bracketed_floor(nlohmann::json(), nlohmann::json())["p50"].is_null());
+  nlohmann::json r = synthetic_report();
+  r["pingpong_after"] = {
+      {"round_trips", 500},
+      {"rtt_us", {{"p50", 60.0}, {"p90", 70.0}, {"p99", 80.0}, {"p999", 90.0}, {"max", 95.0}}}};
+  r["loop_over_floor_p50"] =
+      latency_ratio(110.0, bracketed_floor(r["pingpong"]["rtt_us"], r["pingpong_after"]["rtt_us"]));
+  r["loop_over_floor_before_p50"] = latency_ratio(110.0, r["pingpong"]["rtt_us"]);
+  r["loop_over_floor_after_p50"] = latency_ratio(110.0, r["pingpong_after"]["rtt_us"]);
+  r["target_met"] = false;
+  std::ostringstream os;
+  print_latency_table(os, r);
+  const std::string t = os.str();
+  EXPECT_THAT(t, HasSubstr("  ping-pong RTT (after)       60.0      70.0      80.0      90.0 "
+                           "     95.0       500"));
+  EXPECT_THAT(t, HasSubstr("loop p50 / ping-pong p50 (the mean of before and after the loop) = "
+                           "1.38 (target <= 1.3: NOT met); before 100.0 us: 1.10, after 60.0 us: "
+                           "1.83"));
+}
+
 TEST(RunExperiment, TheExperimentIsABuiltInNameOrAYamlFile) {
   RunOptions o;
   o.experiment = "step";

@@ -162,10 +162,16 @@ json options_json(const LatencyBenchOptions& o, const QosChoice& q, int domain,
   return r;
 }
 
-void add_floor_figures(json& r, const json& pingpong, const json& plain, double loop_p50) {
+void add_floor_figures(json& r, const json& pingpong, const json& plain, const json& after,
+                       double loop_p50) {
   r["pingpong"] = pingpong;
   r["pingpong_no_rt"] = plain;
-  r["loop_over_floor_p50"] = latency_ratio(loop_p50, pingpong["rtt_us"]);
+  r["pingpong_after"] = after;
+  const json floor = bracketed_floor(pingpong["rtt_us"], after["rtt_us"]);
+  r["floor_p50_us"] = floor["p50"];
+  r["loop_over_floor_p50"] = latency_ratio(loop_p50, floor);
+  r["loop_over_floor_before_p50"] = latency_ratio(loop_p50, pingpong["rtt_us"]);
+  r["loop_over_floor_after_p50"] = latency_ratio(loop_p50, after["rtt_us"]);
   r["target_loop_over_floor_p50"] = 1.3;
   r["target_met"] =
       r["loop_over_floor_p50"].is_number() && r["loop_over_floor_p50"].get<double>() <= 1.3;
@@ -267,6 +273,17 @@ json plant_section(const json& ps) {
           {"latency_us", get("latency_us")}};
 }
 
+json bracketed_floor(const json& before_rtt, const json& after_rtt) {
+  const auto p50 = [](const json& rtt) {
+    return rtt.is_object() && rtt.contains("p50") && rtt["p50"].is_number()
+               ? rtt["p50"].get<double>()
+               : NAN;
+  };
+  const double b = p50(before_rtt), a = p50(after_rtt);
+  const double mean = std::isfinite(a) ? 0.5 * (a + b) : b;
+  return {{"p50", std::isfinite(mean) ? json(mean) : json(nullptr)}};
+}
+
 json latency_ratio(double loop_p50_us, const json& rtt) {
   const double floor = rtt.is_object() && rtt.contains("p50") && rtt["p50"].is_number()
                            ? rtt["p50"].get<double>()
@@ -297,6 +314,10 @@ LatencyBenchResult run_latency_bench(const LatencyBenchOptions& o) {
   // 2. The system, realtime, through the launcher; 3. the analysis of its (last) phase.
   const RunOutcome run = run_experiment(system_run(o, q, domain, slow));
   if (run.results.empty()) throw Error(ExitCode::kError, "the run produced no phase");
+  // 4. The floor again, after the loop: a lone ping-pong's p50 moves between runs on a shared
+  // machine (43-93 us from one run to the next here), so the floor is the mean of the two.
+  Progress(o.quiet).line("ping-pong floor again, after the loop...");
+  const json after = run_pingpong(o, q, domain, o.realtime, "pingpong_after");
   const PhaseResult& phase = run.results.back();
   const LatencyAnalysis an = analyze_latency(phase.trace, agent_counts(phase.agent_status));
   const fs::path trace =
@@ -307,7 +328,7 @@ LatencyBenchResult run_latency_bench(const LatencyBenchOptions& o) {
   r = options_json(o, q, domain, slow);
   r["analysis"] = to_json(an);
   r["plant"] = plant_section(phase.plant_summary);
-  add_floor_figures(r, pingpong, plain, an.all.loop_us.count > 0 ? an.all.loop_us.p50 : NAN);
+  add_floor_figures(r, pingpong, plain, after, an.all.loop_us.count > 0 ? an.all.loop_us.p50 : NAN);
   r["run_passed"] = run.passed;
   r["trace"] = trace.string();
   result.json_path = o.out / "latency.json";
@@ -334,8 +355,16 @@ json floor_row(const json& pingpong) {
 }
 
 void print_ratios(std::ostream& os, const json& r) {
-  os << "  loop p50 / ping-pong p50 = " << format_fixed(r["loop_over_floor_p50"], 2)
+  const bool bracketed = r.contains("pingpong_after") && r["pingpong_after"].is_object();
+  os << "  loop p50 / ping-pong p50"
+     << (bracketed ? " (the mean of before and after the loop)" : "") << " = "
+     << format_fixed(r["loop_over_floor_p50"], 2)
      << " (target <= 1.3: " << (r["target_met"].get<bool>() ? "met" : "NOT met") << ")";
+  if (bracketed)
+    os << "; before " << format_fixed(r["pingpong"]["rtt_us"]["p50"], 1)
+       << " us: " << format_fixed(r["loop_over_floor_before_p50"], 2) << ", after "
+       << format_fixed(r["pingpong_after"]["rtt_us"]["p50"], 1)
+       << " us: " << format_fixed(r["loop_over_floor_after_p50"], 2);
   if (r["pingpong_no_rt"] != r["pingpong"] && !r["loop_over_floor_no_rt_p50"].is_null())
     os << "; ping-pong without the real-time settings p50 "
        << format_fixed(r["pingpong_no_rt"]["rtt_us"]["p50"], 1)
@@ -388,6 +417,8 @@ void print_latency_table(std::ostream& os, const json& r) {
   print_row(os, "agent -> plant", h["agent_to_plant_us"]);
   print_row(os, "loop", h["loop_us"]);
   print_row(os, "ping-pong RTT (floor)", floor_row(r["pingpong"]));
+  if (r.contains("pingpong_after") && r["pingpong_after"].is_object())
+    print_row(os, "ping-pong RTT (after)", floor_row(r["pingpong_after"]));
   for (const auto& j : a["per_joint"])
     print_row(os, "loop joint " + std::to_string(j["joint"].get<int>()), j["loop_us"]);
   print_row(os, "tick start lateness", a["tick"]["start_lateness_us"]);

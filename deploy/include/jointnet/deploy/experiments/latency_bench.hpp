@@ -91,6 +91,10 @@ nlohmann::json machine_json();
 /// The "plant" section of latency.json: the plant's own figures from its JSON summary.
 nlohmann::json plant_section(const nlohmann::json& plant_summary);
 
+/// The same-run floor: {"p50": the mean of the ping-pong p50s before and after the loop} (the
+/// one before alone if the one after has none; null if neither).
+nlohmann::json bracketed_floor(const nlohmann::json& before_rtt, const nlohmann::json& after_rtt);
+
 /// The loop p50 over the floor's p50, or null if either is not a number.
 nlohmann::json latency_ratio(double loop_p50_us, const nlohmann::json& pingpong_rtt);
 
