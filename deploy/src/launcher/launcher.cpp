@@ -409,6 +409,7 @@ class Launcher::Persistent {
       l_.mark(phase + " ready");
       l_.progress_.print(" running");
       const auto t0 = Clock::now();
+      if (!runs.empty()) read_trace(runs.back(), spec.index);  // the phase before's, meanwhile
       const nlohmann::json summary = wait_for_phase(spec, t0);
       l_.mark(phase + " summary");
       PhaseRun r;
@@ -416,10 +417,9 @@ class Launcher::Persistent {
       fs::rename(l_.out_ / "phases" / ("phase" + std::to_string(spec.index + 1) + ".trace.csv"),
                  trace);
       std::ofstream(l_.out_ / "phases" / (spec.tag() + ".plant.json")) << summary.dump() << "\n";
-      r.trace = read_trace_csv(trace);
+      traces_.push_back(trace);  // read while the next phase runs: it is not needed before
       r.plant_summary = summary;
       r.wall_s = summary.contains("wall_s") ? summary["wall_s"].get<double>() : seconds_since(t0);
-      l_.mark(phase + " trace read");
       if (spec.index + 1 == specs_.size()) {
         r.process_failures = finish();
         l_.mark("processes stopped");
@@ -437,10 +437,16 @@ class Launcher::Persistent {
                         format_fixed(seconds_since(t0), 1) + " s wall)");
       runs.push_back(std::move(r));
     }
+    read_trace(runs.back(), runs.size());
     return runs;
   }
 
  private:
+  /// Reads the trace of phase `number` (1-based) into `run`.
+  void read_trace(PhaseRun& run, std::size_t number) {
+    run.trace = read_trace_csv(traces_.at(number - 1));
+    l_.mark("phase " + std::to_string(number) + " trace read");
+  }
   std::chrono::milliseconds grace() const {
     return std::chrono::milliseconds(l_.options_.stop_grace_ms);
   }
@@ -525,6 +531,7 @@ class Launcher::Persistent {
   Launcher& l_;
   const std::vector<PhaseSpec>& specs_;
   fs::path plant_json_, trace_pattern_;
+  std::vector<fs::path> traces_;                      ///< each finished phase's trace file
   std::vector<std::unique_ptr<ChildProcess>> nodes_;  ///< agents, then the designer
   std::unique_ptr<ChildProcess> plant_;
 };
