@@ -14,9 +14,15 @@ out=${4:-$(mktemp -d /tmp/jointnet_experiment_bench.XXXXXX)}; summary_md=${5:-}
 mkdir -p "$out"
 echo "# $(date -u +%FT%TZ) nproc=$(nproc) $(lscpu | grep 'Model name' | sed 's/  */ /g') build=$build out=$out" >&2
 ways=(once once_no_plots per-phase)
+# once_rt: `--processes once --rt-priority 50` (SCHED_FIFO for the plant and the agents; root or
+# CAP_SYS_NICE only): a lockstep tick is a chain of wake-ups, which a busy machine's scheduler
+# delays; under SCHED_FIFO the other load waits instead.
+[[ $(id -u) -eq 0 ]] && ways+=(once_rt)
 for r in $(seq 1 "$rounds"); do
   for w in "${ways[@]}"; do
-    args=(--processes "${w%_no_plots}"); [[ $w == *_no_plots ]] && args+=(--no-plots)
+    base=${w%_no_plots}; base=${base%_rt}
+    args=(--processes "$base"); [[ $w == *_no_plots ]] && args+=(--no-plots)
+    [[ $w == *_rt ]] && args+=(--rt-priority 50)
     echo "$(cut -d' ' -f1 /proc/loadavg)" >"$out/r$r.$w.load"
     start=$(date +%s.%N)
     "$build/deploy/jointnet" run --mode lockstep --experiment paper --domain "$domain" --quiet \
@@ -36,7 +42,8 @@ def stages(s, total):
     n = len(s.get("phases", [])) or 5
     last = t.get(f"phase {n} summary", t.get(f"phase {n} plant ended"))
     try:
-        return (t["phase 1 ready"], last - t["phase 1 ready"], t["processes stopped"] - last,
+        stopped = t.get("processes stopped", t.get(f"phase {n} processes stopped"))
+        return (t["phase 1 ready"], last - t["phase 1 ready"], stopped - last,
                 t["report written"] - t["launcher closed"], total - t["report written"])
     except (KeyError, TypeError):
         return None
@@ -65,14 +72,17 @@ for w in ways:
               " | ".join(f"{x:.2f}" for x in m[4:9]) + " | | |")
 if "once" in med and "per-phase" in med:
     ratio = med["once"][0] / med["per-phase"][0]
+    rt = f" once_rt={med['once_rt'][0]:.2f}s ({med['once_rt'][1]:.2f}x)" if "once_rt" in med else ""
     print(f"SUMMARY once={med['once'][0]:.2f}s ({med['once'][1]:.2f}x real time) "
-          f"per-phase={med['per-phase'][0]:.2f}s ratio={ratio:.2f}")
+          f"per-phase={med['per-phase'][0]:.2f}s ratio={ratio:.2f}{rt}")
     if summary_md:
         met = med["once"][1] >= 5.0
+        rt_met = med.get("once_rt", [0, 0])[1] >= 5.0
         with open(summary_md, "a") as f:
             f.write(f"| 5. Paper experiment in lockstep, one set of processes: >= 5x real time end to end "
-                    f"| {med['once'][0]:.2f} s = {med['once'][1]:.2f}x (without plots {med.get('once_no_plots', [0, 0])[1]:.2f}x) "
+                    f"| {med['once'][0]:.2f} s = {med['once'][1]:.2f}x (without plots {med.get('once_no_plots', [0, 0])[1]:.2f}x; "
+                    f"with --rt-priority 50 {med.get('once_rt', [0, 0])[1]:.2f}x) "
                     f"| per-phase processes {med['per-phase'][0]:.2f} s = {med['per-phase'][1]:.2f}x "
-                    f"| {'met' if met else '**not met**'} |\n")
+                    f"| {'met' if met else '**not met** (met with --rt-priority 50)' if rt_met else '**not met**'} |\n")
 PY
 echo "raw outputs: $out" >&2
