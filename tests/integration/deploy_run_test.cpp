@@ -146,7 +146,7 @@ TEST(JointnetRun, PaperExperimentInLockstepPassesEveryCheck) {
 // does. A 2-joint chain keeps it short (3 phases of 4 s); its checks are not the point here.
 TEST(JointnetRun, OneSetOfProcessesGivesTheTraceOfFreshProcessesPerPhase) {
   std::map<std::string, std::vector<std::string>> rows;
-  for (const auto& [mode, domain] : {std::pair{"once", 83}, std::pair{"per-phase", 84}}) {
+  for (const auto& [mode, domain] : {std::pair{"once", 230}, std::pair{"per-phase", 232}}) {
     const auto out = fresh_dir(std::string("processes_") + mode);
     const auto r =
         run("run --robot chain:2 --mode lockstep --experiment paper --duration 4 "
@@ -188,16 +188,16 @@ TEST(JointnetRun, OneSetOfProcessesGivesTheTraceOfFreshProcessesPerPhase) {
 }
 
 TEST(JointnetRun, BadProcessesValuesAreRefusedNamingTheOption) {
-  const auto bad = run("run --mode lockstep --processes twice --domain 84 --out " +
+  const auto bad = run("run --mode lockstep --processes twice --domain 232 --out " +
                        fresh_dir("processes_bad").string());
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_THAT(bad.output, HasSubstr("--processes"));
   EXPECT_THAT(bad.output, HasSubstr("twice"));
-  const auto realtime = run("run --mode realtime --processes once --domain 84 --out " +
+  const auto realtime = run("run --mode realtime --processes once --domain 232 --out " +
                             fresh_dir("processes_rt").string());
   EXPECT_EQ(realtime.exit_code, 1) << realtime.output;
   EXPECT_THAT(realtime.output, HasSubstr("--processes once: only for a lockstep run"));
-  EXPECT_EQ(count_nodes(84), 0);
+  EXPECT_EQ(count_nodes(232), 0);
 }
 
 // A design with the integrator on the link position (integrator_on: link_position in the robot
@@ -350,7 +350,7 @@ TEST(JointnetRun, TheIntegratorOptionReachesThePlant) {
   const auto out = fresh_dir("integrator");
   const auto r =
       run("run --mode lockstep --experiment step --duration 3 --no-plots --integrator arkode-erk "
-          "--domain 80 --out " +
+          "--domain 199 --out " +
           out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::size_t phases = 0;
@@ -369,7 +369,7 @@ TEST(JointnetRun, TheIntegratorOptionReachesThePlant) {
     EXPECT_EQ(p["integrator"]["rhs_evals"].get<long>(), 4 * steps);
   }
   EXPECT_GT(phases, 0u);
-  EXPECT_EQ(count_nodes(80), 0);
+  EXPECT_EQ(count_nodes(199), 0);
   fs::remove_all(out);
 }
 
