@@ -146,7 +146,7 @@ TEST(JointnetRun, PaperExperimentInLockstepPassesEveryCheck) {
 // does. A 2-joint chain keeps it short (3 phases of 4 s); its checks are not the point here.
 TEST(JointnetRun, OneSetOfProcessesGivesTheTraceOfFreshProcessesPerPhase) {
   std::map<std::string, std::vector<std::string>> rows;
-  for (const auto& [mode, domain] : {std::pair{"once", 230}, std::pair{"per-phase", 232}}) {
+  for (const auto& [mode, domain] : {std::pair{"once", 230}, std::pair{"per-phase", 229}}) {
     const auto out = fresh_dir(std::string("processes_") + mode);
     const auto r =
         run("run --robot chain:2 --mode lockstep --experiment paper --duration 4 "
@@ -188,16 +188,16 @@ TEST(JointnetRun, OneSetOfProcessesGivesTheTraceOfFreshProcessesPerPhase) {
 }
 
 TEST(JointnetRun, BadProcessesValuesAreRefusedNamingTheOption) {
-  const auto bad = run("run --mode lockstep --processes twice --domain 232 --out " +
+  const auto bad = run("run --mode lockstep --processes twice --domain 229 --out " +
                        fresh_dir("processes_bad").string());
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_THAT(bad.output, HasSubstr("--processes"));
   EXPECT_THAT(bad.output, HasSubstr("twice"));
-  const auto realtime = run("run --mode realtime --processes once --domain 232 --out " +
+  const auto realtime = run("run --mode realtime --processes once --domain 229 --out " +
                             fresh_dir("processes_rt").string());
   EXPECT_EQ(realtime.exit_code, 1) << realtime.output;
   EXPECT_THAT(realtime.output, HasSubstr("--processes once: only for a lockstep run"));
-  EXPECT_EQ(count_nodes(232), 0);
+  EXPECT_EQ(count_nodes(229), 0);
 }
 
 // A design with the integrator on the link position (integrator_on: link_position in the robot

@@ -1,7 +1,7 @@
 # Real processes over real DDS on loopback (label "integration"). DDS domains: agent 171-179,
 # plant/lockstep 180-194, swap 200-209, bench latency 212-214, bench delay 220-229; safety 20-24;
 # security 30-33, jointnet run --watchdog-ms/--safe-law 34; bad data on the wire (fuzz) 35-36; a frozen plant 37; deployments on network namespaces (deploy_netns_test) 40-49; designer restart 62, a frozen designer 65;
-# jointnet run --integrator 199, --processes 230 and 232 (issue 14; 80-84 are the benchmarks');
+# jointnet run --integrator 199, --processes 229 and 230 (issue 14; 80-84 are the benchmarks');
 # deployments in containers 85-87.
 set(_d ${CMAKE_CURRENT_LIST_DIR})
 set(_nodes jointnet jointnet-agent jointnet-plant jointnet-designer jointnet-pingpong)
