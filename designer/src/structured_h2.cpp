@@ -72,6 +72,8 @@ std::string to_string(H2Stop stop) {
       return "time limit";
     case H2Stop::kRadiusReached:
       return "radius reached";
+    case H2Stop::kStalled:
+      return "stalled";
   }
   return "?";
 }
@@ -194,10 +196,126 @@ void check_start(const H2Problem& p, const Eigen::MatrixXd& K0, const Structured
         throw ConfigError("structured H2: the start gain has K(" + std::to_string(i) + ", " +
                           std::to_string(j) + ") != 0 off the structure");
   if (!(o.gradient_tol > 0.0) || o.max_iterations < 0 || !(o.time_limit_s > 0.0) ||
-      !(o.armijo_c > 0.0 && o.armijo_c < 0.5) || o.max_backtracks < 1)
+      !(o.armijo_c > 0.0 && o.armijo_c < 0.5) || !(o.wolfe_c > o.armijo_c && o.wolfe_c < 1.0) ||
+      o.max_backtracks < 1 || o.stall_iterations < 0 || !(o.stall_tol >= 0.0) ||
+      !(o.cost_noise >= 0.0 && o.cost_noise < 1e-3))
     throw ConfigError(
         "structured H2: need gradient_tol > 0, max_iterations >= 0, time_limit_s > 0, "
-        "armijo_c in (0, 0.5), max_backtracks >= 1");
+        "armijo_c in (0, 0.5), wolfe_c in (armijo_c, 1), max_backtracks >= 1, "
+        "stall_iterations >= 0, stall_tol >= 0, cost_noise in [0, 1e-3)");
+}
+
+}  // namespace
+
+namespace {
+
+/// φ(t) = f(θ + t d) along one search direction, with φ'(t) = ∇f(θ + t d)ᵀ d.
+struct LineSearch {
+  const H2Problem& p;
+  const ScaledProblem& sp;
+  const StructuredH2Options& o;
+  StructuredH2Result& res;
+  const Point& x;
+  const Eigen::VectorXd& d;
+  double slope0;  ///< φ'(0) < 0
+  double noise;   ///< |f| rounding band: a change of f within it is not a measurable change
+
+  Point at(double t) const {
+    Point pt = evaluate_point(p, sp, x.theta + t * d);
+    ++res.evaluations;
+    if (!pt.ok) ++res.rejected_outside_disc;
+    return pt;
+  }
+  double slope(const Point& pt) const { return pt.g.dot(d); }
+  /// Sufficient decrease (Armijo), or, within the rounding band of f, no measurable increase
+  /// (Hager and Zhang's approximate Wolfe condition, with its slope bound in curvature()).
+  bool decrease(const Point& pt, double t) const {
+    return pt.f <= x.f + o.armijo_c * t * slope0 || pt.f <= x.f + noise;
+  }
+  bool curvature(const Point& pt, double t) const {
+    const double s = slope(pt);
+    if (pt.f <= x.f + o.armijo_c * t * slope0) return std::abs(s) <= -o.wolfe_c * slope0;
+    // approximate Wolfe: f flat to rounding, the slope has turned by the Wolfe factor (Hager,
+    // Zhang 2005: reaches the minimizer to the gradient's accuracy, not f's square root).
+    return s >= o.wolfe_c * slope0 && s <= (1.0 - 2.0 * o.armijo_c) * -slope0;
+  }
+};
+
+/// A step satisfying the strong Wolfe conditions (or their approximate form near the rounding
+/// floor of f) by bracketing and safeguarded cubic interpolation (Nocedal, Wright, Alg. 3.5/3.6);
+/// a trial outside the δ-disc shortens the step. Returns false when no step decreases f; `best`
+/// is then an Armijo point if one was seen (accepted without the curvature condition).
+bool wolfe_step(const LineSearch& ls, double t, Point& out, double& t_out) {
+  const StructuredH2Options& o = ls.o;
+  double lo = 0.0, f_lo = ls.x.f, s_lo = ls.slope0;
+  double hi = -1.0, f_hi = 0.0, s_hi = 0.0;  // hi < 0: no upper bracket yet
+  bool hi_ok = false;
+  Point lo_pt;
+  bool have_lo = false;
+  const double theta_norm = std::max(ls.x.theta.norm(), 1.0), d_norm = ls.d.norm();
+  for (int k = 0; k < o.max_backtracks; ++k) {
+    if (!(t * d_norm > 1e-15 * theta_norm)) break;  // the step is below the arithmetic
+    Point pt = ls.at(t);
+    if (!pt.ok) {  // outside the disc: shorten, toward the last good point
+      hi = t;
+      hi_ok = false;
+      t = lo + 0.5 * (t - lo);
+      continue;
+    }
+    const double s = ls.slope(pt);
+    if (!ls.decrease(pt, t) || (pt.f >= f_lo + ls.noise && have_lo)) {
+      hi = t;
+      f_hi = pt.f;
+      s_hi = s;
+      hi_ok = true;
+    } else {
+      if (ls.curvature(pt, t)) {
+        out = std::move(pt);
+        t_out = t;
+        return true;
+      }
+      if (s * ((hi < 0.0 ? t + 1.0 : hi) - lo) >= 0.0 && hi >= 0.0) {
+        hi = lo;
+        f_hi = f_lo;
+        s_hi = s_lo;
+        hi_ok = true;
+      } else if (s >= 0.0 && hi < 0.0) {
+        hi = lo;
+        f_hi = f_lo;
+        s_hi = s_lo;
+        hi_ok = true;
+      }
+      lo = t;
+      f_lo = pt.f;
+      s_lo = s;
+      lo_pt = std::move(pt);
+      have_lo = true;
+    }
+    if (hi < 0.0) {  // no bracket yet: extrapolate
+      t = 4.0 * t;
+      continue;
+    }
+    // Next trial in [lo, hi]: the cubic's minimizer when both ends are evaluated, safeguarded to
+    // the interval's inner 80 %; bisection otherwise.
+    const double a = std::min(lo, hi), b = std::max(lo, hi), w = b - a;
+    double next = 0.5 * (lo + hi);
+    if (hi_ok) {
+      const double d1 = s_lo + s_hi - 3.0 * (f_lo - f_hi) / (lo - hi);
+      const double disc = d1 * d1 - s_lo * s_hi;
+      if (disc >= 0.0) {
+        const double d2 = std::copysign(std::sqrt(disc), hi - lo);
+        const double c = hi - (hi - lo) * (s_hi + d2 - d1) / (s_hi - s_lo + 2.0 * d2);
+        if (std::isfinite(c)) next = c;
+      }
+    }
+    t = std::clamp(next, a + 0.1 * w, b - 0.1 * w);
+  }
+  if (have_lo && lo_pt.f < ls.x.f) {
+    out = std::move(lo_pt);
+    t_out = lo;
+    return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -228,11 +346,26 @@ StructuredH2Result minimize_structured_h2(const H2Problem& p, const Eigen::Matri
   Eigen::MatrixXd H = Eigen::MatrixXd::Identity(dim, dim);  // inverse Hessian approximation
   bool scaled_h = false;
   res.stop = H2Stop::kMaxIterations;
+  // The stall watch: the cost and the best relative gradient `stall_iterations` iterations ago.
+  std::vector<double> f_hist, rg_hist;
+  double best_rg = std::numeric_limits<double>::infinity();
   for (int it = 0;; ++it) {
     res.relative_gradient = relative_gradient(x);
+    best_rg = std::min(best_rg, res.relative_gradient);
     if (res.relative_gradient <= o.gradient_tol) {
       res.stop = H2Stop::kGradient;
       break;
+    }
+    f_hist.push_back(x.f);
+    rg_hist.push_back(best_rg);
+    if (o.stall_iterations > 0 && it >= o.stall_iterations) {
+      const std::size_t back = f_hist.size() - 1 - static_cast<std::size_t>(o.stall_iterations);
+      const double decrease = (f_hist[back] - x.f) / x.f;
+      // Neither the cost (beyond its rounding) nor the gradient (by half) improved.
+      if (decrease <= o.stall_tol && best_rg > 0.5 * rg_hist[back]) {
+        res.stop = H2Stop::kStalled;
+        break;
+      }
     }
     if (it >= o.max_iterations) break;
     if (std::chrono::duration<double>(Clock::now() - t0).count() > o.time_limit_s) {
@@ -248,22 +381,13 @@ StructuredH2Result minimize_structured_h2(const H2Problem& p, const Eigen::Matri
       slope = -x.g.squaredNorm();
     }
     // First step (or after a restart): a step of 1% of the scaled gains.
-    double t = scaled_h ? 1.0 : std::min(1.0, 0.01 * std::max(x.theta.norm(), 1.0) / d.norm());
+    const double t_init =
+        scaled_h ? 1.0 : std::min(1.0, 0.01 * std::max(x.theta.norm(), 1.0) / d.norm());
+    const int evals_before = res.evaluations;
+    const LineSearch ls{p, sp, o, res, x, d, slope, o.cost_noise * std::abs(x.f)};
     Point trial;
-    bool accepted = false;
-    for (int b = 0; b < o.max_backtracks; ++b, t *= 0.5) {
-      trial = evaluate_point(p, sp, x.theta + t * d);
-      ++res.evaluations;
-      if (!trial.ok) {
-        ++res.rejected_outside_disc;
-        continue;
-      }
-      if (trial.f <= x.f + o.armijo_c * t * slope) {
-        accepted = true;
-        break;
-      }
-    }
-    if (!accepted) {
+    double t = 0.0;
+    if (!wolfe_step(ls, t_init, trial, t)) {
       if (scaled_h) {  // retry once from steepest descent before giving up
         H.setIdentity();
         scaled_h = false;
@@ -275,7 +399,8 @@ StructuredH2Result minimize_structured_h2(const H2Problem& p, const Eigen::Matri
     const Eigen::VectorXd s = trial.theta - x.theta;
     const Eigen::VectorXd y = trial.g - x.g;
     const double sy = s.dot(y);
-    if (sy > 1e-12 * s.norm() * y.norm()) {
+    const bool updated = sy > 1e-12 * s.norm() * y.norm();
+    if (updated) {
       if (!scaled_h) {
         H *= sy / y.squaredNorm();
         scaled_h = true;
@@ -287,10 +412,27 @@ StructuredH2Result minimize_structured_h2(const H2Problem& p, const Eigen::Matri
     }
     x = std::move(trial);
     res.iterations = it + 1;
+    if (o.on_iteration) {
+      H2IterationInfo info;
+      info.iteration = res.iterations;
+      info.cost_ratio = x.f;
+      info.relative_gradient = relative_gradient(x);
+      info.step = t;
+      info.evaluations = res.evaluations;
+      info.trials = res.evaluations - evals_before;
+      info.rejected_outside_disc = res.rejected_outside_disc;
+      info.curvature_update = updated;
+      info.spectral_radius = x.rho;
+      info.elapsed_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      o.on_iteration(info);
+    }
     if (x.rho < o.stop_below_radius) {
       res.stop = H2Stop::kRadiusReached;
       break;
     }
+  }
+  if (x.f > 1.0) {  // never worse than the start (approximate-Wolfe steps within f's rounding)
+    x = evaluate_point(p, sp, sp.theta(K0));
   }
   res.K = x.K;
   res.cost = x.f * sp.j0();

@@ -16,12 +16,18 @@
 ///
 /// Method: BFGS on the free gains in scaled units (each gain multiplied by the standard deviation
 /// of its measurement at the start, so gains of states with very different sizes are comparable),
-/// the cost divided by its value at the start; Armijo backtracking that rejects every trial
-/// gain whose closed loop is not strictly inside the δ-disc (spectral radius from the Schur form
-/// the Lyapunov solves use). Stops on the relative gradient norm (first-order optimality on the
-/// structure), or says which other stop fired.
+/// the cost divided by its value at the start; a strong-Wolfe line search (bracketing, cubic
+/// interpolation) that rejects every trial gain whose closed loop is not strictly inside the
+/// δ-disc (spectral radius from the Schur form the Lyapunov solves use). Near the optimum the
+/// cost stops changing measurably long before the gradient does (a relative change of 1e-13 in
+/// J is a change of √1e-13 in the gains along a stiff direction): there the line search judges
+/// a trial by its slope (Hager-Zhang's approximate Wolfe condition), so the iterate keeps
+/// approaching first-order optimality at the accuracy of the gradient. Stops on the relative
+/// gradient norm (first-order optimality on the structure), or says which other stop fired
+/// ("stalled" when neither the cost nor the gradient improves any more).
 
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 
 namespace jointnet::designer {
@@ -60,9 +66,28 @@ enum class H2Stop {
   kNoProgress,     ///< the line search found no decrease (at the limit of the arithmetic)
   kTimeLimit,      ///< time_limit_s reached
   kRadiusReached,  ///< the spectral radius fell below stop_below_radius (a stabilization stage)
+  /// stall_iterations iterations lowered neither the cost by more than stall_tol (relative) nor
+  /// the best relative gradient by half: the iterate is at the limit of the arithmetic (the
+  /// gradient tolerance is below what the evaluation's rounding lets it reach).
+  kStalled,
 };
-/// "relative gradient", "max iterations", "no progress", "time limit".
+/// "relative gradient", "max iterations", "no progress", "time limit", "radius reached",
+/// "stalled".
 std::string to_string(H2Stop stop);
+
+/// One accepted iteration of minimize_structured_h2() (for StructuredH2Options::on_iteration).
+struct H2IterationInfo {
+  int iteration = 0;               ///< 1, 2, ...
+  double cost_ratio = 0.0;         ///< J / J(K0)
+  double relative_gradient = 0.0;  ///< at the new iterate
+  double step = 0.0;               ///< the accepted step length t along the search direction
+  int evaluations = 0;             ///< evaluations so far
+  int trials = 0;                  ///< evaluations of this iteration's line search
+  int rejected_outside_disc = 0;   ///< so far
+  bool curvature_update = false;   ///< the quasi-Newton matrix was updated (sᵀy > 0)
+  double spectral_radius = 0.0;
+  double elapsed_s = 0.0;
+};
 
 /// Options of minimize_structured_h2().
 struct StructuredH2Options {
@@ -70,13 +95,23 @@ struct StructuredH2Options {
   int max_iterations = 5000;   ///< BFGS iterations
   double time_limit_s = 60.0;  ///< wall time
   double armijo_c = 1e-4;      ///< sufficient decrease J(K + t p) ≤ J + c t ∇Jᵀp
-  int max_backtracks = 60;     ///< halvings of the step before the line search gives up
+  double wolfe_c = 0.9;        ///< curvature |∇J(K + t p)ᵀp| ≤ c |∇Jᵀp| (strong Wolfe)
+  int max_backtracks = 60;     ///< trial steps of one line search before it gives up
+  /// The rounding band of the cost, relative: a trial whose cost is within cost_noise·J of the
+  /// current one is judged by its slope (Hager-Zhang approximate Wolfe), not by its cost.
+  double cost_noise = 1e-10;
+  /// The "stalled" stop: after this many iterations without a relative cost decrease above
+  /// stall_tol and without halving the best relative gradient (0: off).
+  int stall_iterations = 30;
+  double stall_tol = 1e-11;
   /// > 0: also stop as soon as an iterate's closed-loop spectral radius is below this (the
   /// stages of stabilize_structured(); 0: off).
   double stop_below_radius = 0.0;
   /// stabilize_structured(): the wall time of all its stages together (s); past it the
   /// stabilization gives up with an InfeasibleError saying so.
   double stabilize_time_limit_s = 20.0;
+  /// Called after every accepted iteration (profiling, tests); empty: not called.
+  std::function<void(const H2IterationInfo&)> on_iteration;
 };
 
 /// The optimum and how it was reached.
