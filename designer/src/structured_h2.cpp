@@ -1,6 +1,7 @@
 // Structured-optimal H2 gains by BFGS on the free gains (jointnet/designer/structured_h2.hpp).
 #include "jointnet/designer/structured_h2.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
@@ -134,6 +135,23 @@ class ScaledProblem {
     return g;
   }
   double j0() const { return j0_; }
+  /// The Gauss-Newton part of the Hessian in θ: ∇J = 2 ((R + BᵀLB) K C P Cᵀ − Bᵀ L A P Cᵀ) is
+  /// linear in K at fixed Gramians, with ∂²J/∂K_ij∂K_kl ≈ 2 (R + BᵀLB)_ik (C P Cᵀ)_lj (the
+  /// Anderson-Moore metric; symmetric positive definite for R > 0, C P Cᵀ > 0).
+  Eigen::MatrixXd gauss_newton(const Eigen::MatrixXd& L, const Eigen::MatrixXd& P) const {
+    const Eigen::MatrixXd RB = p_.R + p_.B.transpose() * L * p_.B;
+    const Eigen::MatrixXd Y = p_.C * P * p_.C.transpose();
+    const Eigen::Index n = size();
+    Eigen::MatrixXd M(n, n);
+    for (Eigen::Index a = 0; a < n; ++a) {
+      const auto [i, j] = free_[static_cast<std::size_t>(a)];
+      for (Eigen::Index b = 0; b < n; ++b) {
+        const auto [k, l] = free_[static_cast<std::size_t>(b)];
+        M(a, b) = 2.0 * RB(i, k) * Y(l, j) / (sigma_(j) * sigma_(l) * j0_);
+      }
+    }
+    return 0.5 * (M + M.transpose());
+  }
 
  private:
   const H2Problem& p_;
@@ -343,8 +361,24 @@ StructuredH2Result minimize_structured_h2(const H2Problem& p, const Eigen::Matri
   Point x = evaluate_point(p, sp, sp.theta(K0));
   res.evaluations = 1;
   const Eigen::Index dim = sp.size();
-  Eigen::MatrixXd H = Eigen::MatrixXd::Identity(dim, dim);  // inverse Hessian approximation
+  // The inverse Hessian approximation, from the inverse of the Gauss-Newton (Anderson-Moore)
+  // metric at the start where that is positive definite (it captures the gains' very different
+  // scales and each joint's coupling through P), else the identity (scaled after the first step).
+  Eigen::MatrixXd H = Eigen::MatrixXd::Identity(dim, dim);
   bool scaled_h = false;
+  const auto metric_start = [&] {
+    if (!o.gauss_newton_start) return false;
+    const Eigen::MatrixXd KC = x.K * p.C;
+    const LyapunovPair g =
+        solve_closed_loop_gramians(p.A - p.B * KC, p.W, p.Q + KC.transpose() * p.R * KC);
+    Eigen::LLT<Eigen::MatrixXd> llt(sp.gauss_newton(g.L, g.P));
+    if (llt.info() != Eigen::Success) return false;
+    H = llt.solve(Eigen::MatrixXd::Identity(dim, dim));
+    H = 0.5 * (H + H.transpose());
+    return H.allFinite();
+  };
+  scaled_h = metric_start();
+  if (!scaled_h) H.setIdentity();
   res.stop = H2Stop::kMaxIterations;
   // The stall watch: the cost and the best relative gradient `stall_iterations` iterations ago.
   std::vector<double> f_hist, rg_hist;
@@ -361,8 +395,8 @@ StructuredH2Result minimize_structured_h2(const H2Problem& p, const Eigen::Matri
     if (o.stall_iterations > 0 && it >= o.stall_iterations) {
       const std::size_t back = f_hist.size() - 1 - static_cast<std::size_t>(o.stall_iterations);
       const double decrease = (f_hist[back] - x.f) / x.f;
-      // Neither the cost (beyond its rounding) nor the gradient (by half) improved.
-      if (decrease <= o.stall_tol && best_rg > 0.5 * rg_hist[back]) {
+      // Neither the cost (beyond its rounding) nor the gradient (by 10 %) improved.
+      if (decrease <= o.stall_tol && best_rg > 0.9 * rg_hist[back]) {
         res.stop = H2Stop::kStalled;
         break;
       }

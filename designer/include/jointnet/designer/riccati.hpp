@@ -5,7 +5,9 @@
 namespace jointnet::designer {
 
 /// Solves the discrete Lyapunov (Stein) equation X = A X Aᵀ + W for a Schur-stable A
-/// (spectral radius < 1) by the complex Schur form (Bartels-Stewart / Kitagawa), O(N³).
+/// (spectral radius < 1, less the eigenvalues' rounding: a marginal |λ| = 1 is not stable) by the
+/// real Schur form (Eigen's RealSchur) and Kitagawa's recursion on its 1×1 and 2×2 blocks in real
+/// arithmetic, O(N³).
 ///   A  N×N, W  N×N symmetric.  Returns X (N×N, symmetrized).
 /// Throws InfeasibleError if A is not Schur-stable, ConfigError on mismatched sizes.
 Eigen::MatrixXd solve_discrete_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& W);

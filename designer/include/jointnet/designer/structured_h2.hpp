@@ -67,7 +67,7 @@ enum class H2Stop {
   kTimeLimit,      ///< time_limit_s reached
   kRadiusReached,  ///< the spectral radius fell below stop_below_radius (a stabilization stage)
   /// stall_iterations iterations lowered neither the cost by more than stall_tol (relative) nor
-  /// the best relative gradient by half: the iterate is at the limit of the arithmetic (the
+  /// the best relative gradient by 10 %: the iterate is at the limit of the arithmetic (the
   /// gradient tolerance is below what the evaluation's rounding lets it reach).
   kStalled,
 };
@@ -101,9 +101,12 @@ struct StructuredH2Options {
   /// current one is judged by its slope (Hager-Zhang approximate Wolfe), not by its cost.
   double cost_noise = 1e-10;
   /// The "stalled" stop: after this many iterations without a relative cost decrease above
-  /// stall_tol and without halving the best relative gradient (0: off).
-  int stall_iterations = 30;
+  /// stall_tol and without lowering the best relative gradient by 10 % (0: off).
+  int stall_iterations = 50;
   double stall_tol = 1e-11;
+  /// Start BFGS from the inverse of the Gauss-Newton (Anderson-Moore) metric
+  /// 2 (R + BᵀLB) ⊗ C P Cᵀ on the free gains, not from a scaled identity.
+  bool gauss_newton_start = true;
   /// > 0: also stop as soon as an iterate's closed-loop spectral radius is below this (the
   /// stages of stabilize_structured(); 0: off).
   double stop_below_radius = 0.0;
