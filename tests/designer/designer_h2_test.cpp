@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -385,4 +386,81 @@ TEST(StructuredH2, LongChainsGetAStableDecentralizedStart) {
     EXPECT_LT(Eigen::EigenSolver<Eigen::MatrixXd>(Acl).eigenvalues().cwiseAbs().maxCoeff(), 0.99);
   }
   EXPECT_THROW(jd::per_joint_lqr(arm, 0.0), jd::ConfigError);
+}
+
+// The "stalled" stop: with a gradient tolerance no evaluation can reach (1e-300), the optimizer
+// must say so and stop near the optimum instead of crawling to max iterations or the time limit
+// (session 7: Armijo steps of 5e-17 were accepted at J's rounding floor until the 60 s limit).
+// With the stall stop off it runs into max iterations, never "stalled". Also: on_iteration
+// sees every accepted iteration, and the cost it reports never rises beyond J's rounding band.
+TEST(StructuredH2, StallsAndSaysSoWhenTheToleranceIsOutOfReach) {
+  const auto& m = arm_model();
+  const jd::H2Problem p = jd::structured_h2_problem(m);
+  const Eigen::MatrixXd K0 = jd::per_joint_lqr(m);
+  const jd::StructuredH2Result converged = jd::minimize_structured_h2(p, K0);
+  ASSERT_EQ(converged.stop, jd::H2Stop::kGradient);
+
+  jd::StructuredH2Options o;
+  o.gradient_tol = 1e-300;
+  o.max_iterations = 3000;
+  o.time_limit_s = 120.0;
+  int calls = 0, last = 0;
+  double previous = 1.0, worst_rise = 0.0;
+  o.on_iteration = [&](const jd::H2IterationInfo& i) {
+    ++calls;
+    last = i.iteration;
+    worst_rise = std::max(worst_rise, i.cost_ratio - previous);
+    previous = i.cost_ratio;
+  };
+  const jd::StructuredH2Result r = jd::minimize_structured_h2(p, K0, o);
+  std::cout << "tolerance 1e-300: stop " << jd::to_string(r.stop) << " after " << r.iterations
+            << " iterations, relative gradient " << r.relative_gradient << ", J " << r.cost
+            << " (converged " << converged.cost << ")\n";
+  EXPECT_EQ(r.stop, jd::H2Stop::kStalled);
+  EXPECT_EQ(jd::to_string(r.stop), "stalled");
+  EXPECT_LT(r.iterations, 1000);
+  EXPECT_LE(r.cost, converged.cost * (1.0 + 1e-9));
+  EXPECT_LE(r.relative_gradient, jd::StructuredH2Options{}.gradient_tol);
+  EXPECT_EQ(calls, r.iterations);
+  EXPECT_EQ(last, r.iterations);
+  EXPECT_LE(worst_rise, o.cost_noise);
+
+  jd::StructuredH2Options off = o;
+  off.stall_iterations = 0;
+  off.max_iterations = 300;
+  off.on_iteration = nullptr;
+  const jd::StructuredH2Result r_off = jd::minimize_structured_h2(p, K0, off);
+  EXPECT_NE(r_off.stop, jd::H2Stop::kStalled);
+  EXPECT_LE(r_off.cost, converged.cost * (1.0 + 1e-9));
+
+  jd::StructuredH2Options bad;
+  bad.stall_iterations = -1;
+  EXPECT_THROW(jd::minimize_structured_h2(p, K0, bad), jd::ConfigError);
+  bad = {};
+  bad.wolfe_c = bad.armijo_c;  // the curvature constant must be above Armijo's
+  EXPECT_THROW(jd::minimize_structured_h2(p, K0, bad), jd::ConfigError);
+  bad = {};
+  bad.cost_noise = -1e-12;
+  EXPECT_THROW(jd::minimize_structured_h2(p, K0, bad), jd::ConfigError);
+}
+
+// gauss_newton_start: BFGS from the inverse Gauss-Newton (Anderson-Moore) metric reaches the same
+// optimum as from the scaled identity (the arm from the LMI gain), in fewer iterations (the point
+// of the option: chain:32 in 212 instead of 665).
+TEST(StructuredH2, GaussNewtonStartReachesTheSameOptimumInFewerIterations) {
+  const auto& m = arm_model();
+  const jd::Design lmi = jd::design_gains(m, jd::Structure::kDecentralized);
+  const jd::H2Problem p = jd::structured_h2_problem(m);
+  const Eigen::MatrixXd K0 = lmi.K.cwiseProduct(p.mask);
+  jd::StructuredH2Options identity;
+  identity.gauss_newton_start = false;
+  const jd::StructuredH2Result a = jd::minimize_structured_h2(p, K0, identity);
+  const jd::StructuredH2Result b = jd::minimize_structured_h2(p, K0);
+  std::cout << "arm from the LMI: identity start " << a.iterations << " iterations, J " << a.cost
+            << "; Gauss-Newton start " << b.iterations << ", J " << b.cost << "\n";
+  EXPECT_EQ(a.stop, jd::H2Stop::kGradient);
+  EXPECT_EQ(b.stop, jd::H2Stop::kGradient);
+  EXPECT_NEAR(b.cost / a.cost, 1.0, 1e-9);
+  EXPECT_LT((b.K - a.K).norm() / a.K.norm(), 1e-3);
+  EXPECT_LT(b.iterations, a.iterations);
 }

@@ -6,8 +6,8 @@ namespace jointnet::designer {
 
 /// Solves the discrete Lyapunov (Stein) equation X = A X Aᵀ + W for a Schur-stable A
 /// (spectral radius < 1, less the eigenvalues' rounding: a marginal |λ| = 1 is not stable) by the
-/// real Schur form (Eigen's RealSchur) and Kitagawa's recursion on its 1×1 and 2×2 blocks in real
-/// arithmetic, O(N³).
+/// real Schur form (LAPACK dgees) and Kitagawa's recursion on its 1×1 and 2×2 blocks in real
+/// arithmetic, O(N³); the basis changes and the residual products on BLAS dgemm.
 ///   A  N×N, W  N×N symmetric.  Returns X (N×N, symmetrized).
 /// Throws InfeasibleError if A is not Schur-stable, ConfigError on mismatched sizes.
 Eigen::MatrixXd solve_discrete_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& W);
@@ -24,8 +24,8 @@ struct LyapunovSolution {
 LyapunovSolution solve_discrete_lyapunov_checked(const Eigen::MatrixXd& A, const Eigen::MatrixXd& W,
                                                  double tol = 1e-8);
 
-/// Both Gramians of a closed loop from ONE complex Schur form of A_cl (A_cl = U T Uᴴ, so
-/// A_clᵀ = U Tᴴ Uᴴ):  P = A_cl P A_clᵀ + W_c  and  L = A_clᵀ L A_cl + W_o.  Each residual is
+/// Both Gramians of a closed loop from ONE real Schur form of A_cl (A_cl = U T Uᵀ, so
+/// A_clᵀ = U Tᵀ Uᵀ):  P = A_cl P A_clᵀ + W_c  and  L = A_clᵀ L A_cl + W_o.  Each residual is
 /// checked (SolverError above `tol`); InfeasibleError if A_cl is not Schur-stable; ConfigError on
 /// mismatched sizes. What the H2 gradient of structured_h2.hpp needs.
 struct LyapunovPair {
