@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -23,6 +24,8 @@ extern "C" void dgemm_(const char* transa, const char* transb, const int* m, con
 
 namespace jointnet::designer {
 namespace {
+
+using cd = std::complex<double>;
 
 double spectral_radius_of(const Eigen::MatrixXd& A) {
   Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
@@ -232,23 +235,95 @@ void check_residual(const char* what, double r, double tol) {
   }
 }
 
+/// X = T X Tᴴ + C for an upper-triangular T with |t_jj| < 1, column by column from the last
+/// (Kitagawa): (I − conj(t_jj) T) x_j = C_j + T Σ_{l>j} x_l conj(t_jl), each a back substitution
+/// by columns of T (contiguous).
+Eigen::MatrixXcd stein_upper(const Eigen::MatrixXcd& T, const Eigen::MatrixXcd& C) {
+  const Eigen::Index N = T.rows();
+  Eigen::MatrixXcd X = Eigen::MatrixXcd::Zero(N, N);
+  Eigen::VectorXcd v(N), b(N);
+  for (Eigen::Index j = N - 1; j >= 0; --j) {
+    const Eigen::Index m = N - j - 1;
+    if (m > 0) {
+      v.noalias() = X.rightCols(m) * T.row(j).tail(m).adjoint();
+      b.noalias() = T.triangularView<Eigen::Upper>() * v;
+      b += C.col(j);
+    } else {
+      b = C.col(j);
+    }
+    const cd c = std::conj(T(j, j));
+    for (Eigen::Index k = N - 1; k >= 0; --k) {
+      const cd xk = b(k) / (1.0 - c * T(k, k));
+      X(k, j) = xk;
+      if (k > 0) b.head(k) += (c * xk) * T.col(k).head(k);
+    }
+  }
+  return X;
+}
+
+/// The complex Schur form of A (Eigen), checked, with its spectral radius (< 1 or
+/// InfeasibleError): the single Lyapunov solves and the DARE, as before session 8.
+struct ComplexSchurForm {
+  Eigen::MatrixXcd T, U;
+  double rho = 0.0;
+};
+
+ComplexSchurForm complex_schur_form(const Eigen::MatrixXd& A, const char* what) {
+  Eigen::ComplexSchur<Eigen::MatrixXd> schur(A);
+  if (schur.info() != Eigen::Success) {
+    throw SolverError(std::string(what) + ": Schur decomposition did not converge", 1);
+  }
+  ComplexSchurForm f{schur.matrixT(), schur.matrixU(), 0.0};
+  for (Eigen::Index i = 0; i < f.T.rows(); ++i) f.rho = std::max(f.rho, std::abs(f.T(i, i)));
+  if (!std::isfinite(f.rho)) f.rho = std::numeric_limits<double>::infinity();
+  return f;
+}
+
+ComplexSchurForm complex_stable_schur(const Eigen::MatrixXd& A, const char* what) {
+  ComplexSchurForm f = complex_schur_form(A, what);
+  if (!(f.rho < 1.0)) {
+    std::ostringstream os;
+    os << what << ": the closed loop is not stable (spectral radius " << f.rho
+       << " >= 1), so the steady-state covariance does not exist";
+    throw InfeasibleError(os.str());
+  }
+  return f;
+}
+
+Eigen::MatrixXd real_symmetric(const Eigen::MatrixXcd& U, const Eigen::MatrixXcd& Xt) {
+  const Eigen::MatrixXd X = (U * Xt * U.adjoint()).real();
+  return 0.5 * (X + X.transpose());
+}
+
 }  // namespace
 
 Eigen::MatrixXd solve_discrete_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& W) {
   check_square_pair("solve_discrete_lyapunov", A, W);
-  const SchurForm f = stable_schur(A, "solve_discrete_lyapunov");
-  return symmetric_back(f.U, stein_quasi_upper(f.T, congruence(f.U, W, true)));
+  const ComplexSchurForm f = complex_stable_schur(A, "solve_discrete_lyapunov");
+  return real_symmetric(f.U, stein_upper(f.T, f.U.adjoint() * W.cast<cd>() * f.U));
 }
 
 LyapunovSolution solve_discrete_lyapunov_checked(const Eigen::MatrixXd& A, const Eigen::MatrixXd& W,
                                                  double tol) {
   check_square_pair("solve_discrete_lyapunov", A, W);
-  const SchurForm f = stable_schur(A, "solve_discrete_lyapunov");
+  const ComplexSchurForm f = complex_stable_schur(A, "solve_discrete_lyapunov");
   LyapunovSolution s;
-  s.X = symmetric_back(f.U, stein_quasi_upper(f.T, congruence(f.U, W, true)));
+  s.X = real_symmetric(f.U, stein_upper(f.T, f.U.adjoint() * W.cast<cd>() * f.U));
   s.spectral_radius = f.rho;
   s.relative_residual = relative_residual(A, s.X, W, false);
   check_residual("solve_discrete_lyapunov", s.relative_residual, tol);
+  return s;
+}
+
+LyapunovSolution solve_closed_loop_covariance(const Eigen::MatrixXd& Acl, const Eigen::MatrixXd& W,
+                                              double tol) {
+  check_square_pair("solve_closed_loop_covariance", Acl, W);
+  const SchurForm f = stable_schur(Acl, "solve_closed_loop_covariance");
+  LyapunovSolution s;
+  s.X = symmetric_back(f.U, stein_quasi_upper(f.T, congruence(f.U, W, true)));
+  s.spectral_radius = f.rho;
+  s.relative_residual = relative_residual(Acl, s.X, W, false);
+  check_residual("solve_closed_loop_covariance", s.relative_residual, tol);
   return s;
 }
 

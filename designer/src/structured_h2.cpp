@@ -87,7 +87,7 @@ H2Evaluation evaluate_h2(const H2Problem& p, const Eigen::MatrixXd& K, bool with
   const Eigen::MatrixXd Wo = p.Q + KC.transpose() * p.R * KC;
   H2Evaluation out;
   if (!with_gradient) {
-    const LyapunovSolution s = solve_discrete_lyapunov_checked(Acl, p.W);
+    const LyapunovSolution s = solve_closed_loop_covariance(Acl, p.W);
     out.cost = (Wo * s.X).trace();
     out.spectral_radius = s.spectral_radius;
     out.lyapunov_residual = s.relative_residual;
@@ -197,7 +197,7 @@ double relative_gradient(const Point& pt) {
 
 /// The stds of the measurements y = C s at K0: σ_j = sqrt((C P0 Cᵀ)_jj) (1 where it is 0).
 Eigen::VectorXd measurement_scaling(const H2Problem& p, const Eigen::MatrixXd& K0) {
-  const LyapunovSolution s = solve_discrete_lyapunov_checked(p.A - p.B * K0 * p.C, p.W);
+  const LyapunovSolution s = solve_closed_loop_covariance(p.A - p.B * K0 * p.C, p.W);
   Eigen::VectorXd sigma = (p.C * s.X * p.C.transpose()).diagonal().cwiseMax(0.0).cwiseSqrt();
   const double top = sigma.maxCoeff();
   for (Eigen::Index j = 0; j < sigma.size(); ++j)

@@ -5,9 +5,9 @@
 namespace jointnet::designer {
 
 /// Solves the discrete Lyapunov (Stein) equation X = A X Aᵀ + W for a Schur-stable A
-/// (spectral radius < 1, less the eigenvalues' rounding: a marginal |λ| = 1 is not stable) by the
-/// real Schur form (LAPACK dgees) and Kitagawa's recursion on its 1×1 and 2×2 blocks in real
-/// arithmetic, O(N³); the basis changes and the residual products on BLAS dgemm.
+/// (spectral radius < 1) by the complex Schur form (Bartels-Stewart / Kitagawa), O(N³). Used by
+/// the DARE, the analysis and the LMI's scaling (their numerics as before session 8; the
+/// structured-H2 optimizer uses the real-arithmetic solves below).
 ///   A  N×N, W  N×N symmetric.  Returns X (N×N, symmetrized).
 /// Throws InfeasibleError if A is not Schur-stable, ConfigError on mismatched sizes.
 Eigen::MatrixXd solve_discrete_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& W);
@@ -24,7 +24,16 @@ struct LyapunovSolution {
 LyapunovSolution solve_discrete_lyapunov_checked(const Eigen::MatrixXd& A, const Eigen::MatrixXd& W,
                                                  double tol = 1e-8);
 
-/// Both Gramians of a closed loop from ONE real Schur form of A_cl (A_cl = U T Uᵀ, so
+/// X = A_cl X A_clᵀ + W in real arithmetic: the real Schur form (LAPACK dgees) and Kitagawa's
+/// recursion on its 1×1 and 2×2 blocks, the basis changes and the residual on BLAS dgemm (at 160
+/// states ≈ 5× the complex solve). Stable means ρ < 1 less the eigenvalues' rounding (≈ 100 ε
+/// ‖A‖_F: a marginal |λ| = 1 rounded to 1 − 2e-16 is not stable). Residual checked as
+/// solve_discrete_lyapunov_checked(). The structured-H2 optimizer's cost-only evaluations.
+LyapunovSolution solve_closed_loop_covariance(const Eigen::MatrixXd& A_cl, const Eigen::MatrixXd& W,
+                                              double tol = 1e-8);
+
+/// Both Gramians of a closed loop from ONE real Schur form of A_cl, in real arithmetic as
+/// solve_closed_loop_covariance() (A_cl = U T Uᵀ, so
 /// A_clᵀ = U Tᵀ Uᵀ):  P = A_cl P A_clᵀ + W_c  and  L = A_clᵀ L A_cl + W_o.  Each residual is
 /// checked (SolverError above `tol`); InfeasibleError if A_cl is not Schur-stable; ConfigError on
 /// mismatched sizes. What the H2 gradient of structured_h2.hpp needs.
