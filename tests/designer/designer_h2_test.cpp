@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <iostream>
 #include <random>
+#include <utility>
 
 #include "jointnet/designer/analysis.hpp"
 #include "jointnet/designer/delay.hpp"
@@ -463,4 +464,29 @@ TEST(StructuredH2, GaussNewtonStartReachesTheSameOptimumInFewerIterations) {
   EXPECT_NEAR(b.cost / a.cost, 1.0, 1e-9);
   EXPECT_LT((b.K - a.K).norm() / a.K.norm(), 1e-3);
   EXPECT_LT(b.iterations, a.iterations);
+}
+
+// The 16- and 32-joint chains stop on the relative gradient (first-order optimal), not on the
+// time limit as before session 8 (Armijo steps at the rounding floor of J), at a cost ratio to
+// the centralized LQR no worse than that run's (1.16058 and 1.12493). The time limit is set far
+// above the design's few seconds so that a starved test process still reaches the stop this
+// test is about (design time is measured by bench/designer_bench.cpp, BM_Design).
+TEST(StructuredH2, LongChainsStopOnTheGradient) {
+  for (const auto& [n, ratio] : {std::pair{16, 1.16058}, std::pair{32, 1.12493}}) {
+    SCOPED_TRACE("chain:" + std::to_string(n));
+    const auto yaml = jointnet::plant::resolve_robot_spec("chain:" + std::to_string(n));
+    const auto robot = jointnet::plant::RobotModel::load(yaml);
+    const auto m = jd::augmented_model_for(robot, jd::default_weights(n));
+    jd::DesignOptions o;
+    o.method = jd::Method::kStructuredH2;
+    o.h2.time_limit_s = 240.0;
+    const jd::Design d = jd::design_gains(m, jd::Structure::kDecentralized, o);
+    std::cout << "chain:" << n << ": " << d.h2->iterations << " iterations, stop "
+              << jd::to_string(d.h2->stop) << ", relative gradient " << d.h2->relative_gradient
+              << ", ratio " << d.analysis.cost_ratio << "\n";
+    EXPECT_EQ(d.h2->stop, jd::H2Stop::kGradient);
+    EXPECT_LE(d.h2->relative_gradient, o.h2.gradient_tol);
+    EXPECT_LE(d.analysis.cost_ratio, ratio * (1.0 + 1e-5));
+    EXPECT_LT(d.analysis.spectral_radius, m.delta);
+  }
 }

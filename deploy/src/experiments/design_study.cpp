@@ -59,7 +59,8 @@ void print_h2(std::ostream& out, const DesignStudy& s) {
   const auto& d = s.design;
   if (!d.h2) return;
   const auto& r = *d.h2;
-  out << "structured-H2 (true H2 cost over per-joint gains, BFGS + Wolfe line search inside the delta-disc): "
+  out << "structured-H2 (true H2 cost over per-joint gains, BFGS + Wolfe line search inside the "
+         "delta-disc): "
       << "start " << d.start << (d.start_note.empty() ? "" : " (" + d.start_note + ")") << ", J "
       << std::setprecision(7) << r.start_cost << " -> " << r.cost << ", " << r.iterations
       << " iterations, " << r.evaluations << " evaluations, " << r.rejected_outside_disc
