@@ -10,7 +10,8 @@
 //                              joints, the per-joint LQR beyond); n = 0 is the CompAct arm, else
 //                              write_synthetic_chain(n). A design that fails (the LMI is
 //                              infeasible at 16 and 32 joints) is timed to its error and labelled.
-// Counters: CSDP iterations, return code, attempts, decision variables.
+// Counters: CSDP iterations, return code, attempts, decision variables; structured-H2 iterations,
+// evaluations, trials refused outside the δ-disc, the final relative gradient.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -150,6 +151,9 @@ void BM_Design(benchmark::State& state) {
       if (d.lmi) state.counters["csdp_iterations"] = d.lmi->info.iterations;
       if (d.h2) {
         state.counters["h2_iterations"] = d.h2->iterations;
+        state.counters["h2_evaluations"] = d.h2->evaluations;
+        state.counters["h2_refused"] = d.h2->rejected_outside_disc;
+        state.counters["h2_relative_gradient"] = d.h2->relative_gradient;
         state.counters["h2_ms"] = d.h2->solve_ms;
         state.counters["stabilization_stages"] = d.stabilization_stages;
       }
