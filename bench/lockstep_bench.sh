@@ -17,7 +17,11 @@
 # Env WAYS (default "default baseline"), each one of:
 #   default    the nodes' defaults (the agent computes its command in its DDS listener);
 #   baseline   the path before issue 14 (`jointnet-agent --compute-in node`: the listener queues
-#              the state and wakes the node's thread, which computes and writes).
+#              the state and wakes the node's thread, which computes and writes);
+#   shm        the nodes' defaults on the shared-memory profile (plant and agents with
+#              `--profile shm_udp`: the default profile before session 8, which has no shared
+#              memory since; deploy/qos/jointnet_qos.xml says why). The ping-pong of every round
+#              keeps the default profile.
 # (A third way, the lockstep plant woken once per tick instead of at every command, was measured
 # in session 7 at 1.00-1.01x the tick and 0.98x the CPU, and not kept: bench/RESULTS.md.)
 set -euo pipefail
@@ -31,11 +35,12 @@ echo "# $(date -u +%FT%TZ) nproc=$(nproc) $(lscpu | grep 'Model name' | sed 's/ 
   "prio=$prio short=${short}s ways=[$ways] out=$out" >&2
 flags() {  # flags WAY: sets AGENT_FLAGS
   case $1 in
-    default) AGENT_FLAGS="" ;;
-    baseline) AGENT_FLAGS="--compute-in node" ;;
-    *) echo "unknown way '$1' in WAYS (default, baseline)" >&2; exit 64 ;;
+    default) AGENT_FLAGS=""; NODE_FLAGS="" ;;
+    baseline) AGENT_FLAGS="--compute-in node"; NODE_FLAGS="" ;;
+    shm) AGENT_FLAGS=""; NODE_FLAGS="--profile shm_udp" ;;
+    *) echo "unknown way '$1' in WAYS (default, baseline, shm)" >&2; exit 64 ;;
   esac
-  export AGENT_FLAGS
+  export AGENT_FLAGS NODE_FLAGS
 }
 run() {  # run NAME SECONDS DOMAIN: one lockstep run, its summary and its CPU time
   /usr/bin/time -f "%U %S" -o "$out/$1.cpu" "$here/deploy/tools/run_local.sh" "$build" lockstep \

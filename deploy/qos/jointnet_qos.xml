@@ -4,13 +4,31 @@
   from a named profile in this file (see idl/README.md); no QoS is set in C++.
 
   Participants
-    jointnet_default (the default profile): localhost only. Shared memory for user data between
-        processes of this host plus UDPv4 restricted to 127.0.0.1 (interfaceWhiteList). No builtin
-        transports, no multicast: discovery is unicast to the initial peer 127.0.0.1, probing
+    jointnet_default (the default profile): localhost only. UDPv4 restricted to 127.0.0.1
+        (interfaceWhiteList) for discovery and data, no shared memory. No builtin transports, no
+        multicast: discovery is unicast to the initial peer 127.0.0.1, probing
         maxInitialPeersRange participant ids per domain (the default, 4, is fewer than the plant +
         designer + n agents + recorder + tools that share a domain).
-    udp_only: the same without shared memory (all traffic over UDPv4 loopback).
-    shm_only: shared memory only (discovery and data); no socket at all.
+        Why no shared memory (session 8): Fast DDS 2.9's SHM transport guards each port (the
+        receiving participant's queue, written by every sender) with a process-shared mutex that
+        is not robust. A participant SIGKILLed, or stopped (SIGSTOP, a debugger), while it holds
+        one (inside a send to a peer, or while its own receive thread wakes up) leaves it locked:
+        every other sender to that port and the port's own reader then wait 1 s per attempt
+        (Fast DDS builds Boost.Interprocess with a 1 s lock timeout), the port is torn down and
+        rebuilt, and a lock timeout thrown in one of Fast DDS's threads can abort the peer
+        (std::terminate). In jointnet that was a killed agent taking every joint's commands off
+        the plant for >= 1 s, or freezing the plant's tick thread in its state write to the dead
+        agent (NOTES.md, session 8; tests/integration/shm_kill_test.cpp). Over UDP a dead sender
+        holds nothing its peers need.
+    jointnet_coordinator, jointnet_swap_client: jointnet_default with other announcement
+        settings (below); UDPv4 loopback only too.
+    udp_only: the same transports as jointnet_default (kept for `jointnet bench latency
+        transport udp` and scripts that name it).
+    shm_udp: jointnet_default before session 8: shared memory for user data between processes
+        of this host plus UDPv4 127.0.0.1 (discovery, and data to peers without SHM). Opt-in only
+        (the nodes' profile option), with the risk above: a process killed or stopped mid-send
+        stalls or aborts its peers.
+    shm_only: shared memory only (discovery and data); no socket at all (the same risk).
     Liveliness (every participant profile): a lease of 1 s announced every 250 ms (the
         coordinator: every 100 ms), instead of Fast DDS's 20 s / 3 s: a participant that dies
         (kill -9, a crash) is dropped by its peers within about 1 s and its endpoints unmatch,
@@ -40,9 +58,9 @@
         last status of every agent.
     swap_*: RELIABLE, VOLATILE, KEEP_LAST 8: `jointnet swap` requests and the designer's replies
         (a restarted designer never replays an old request).
-  Data sharing is OFF in all of the above: user data between processes goes through the SHM
-  transport, and the behaviour is the same for every type (data sharing would switch on only for
-  plain types).
+  Data sharing is OFF in all of the above: user data between processes goes through the
+  participant's transport (UDP loopback by default, SHM with shm_udp / shm_only), and the behaviour
+  is the same for every type (data sharing would switch on only for plain types).
 
   Loop variants (the per-tick state and command topics only; the nodes' qos-variant option selects
   them, on the command line only: `jointnet bench latency` passes it to every process; see
@@ -128,7 +146,6 @@
     <participant profile_name="jointnet_default" is_default_profile="true">
       <rtps>
         <userTransports>
-          <transport_id>jointnet_shm</transport_id>
           <transport_id>jointnet_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
@@ -169,7 +186,6 @@
            datagrams per second on loopback. -->
       <rtps>
         <userTransports>
-          <transport_id>jointnet_shm</transport_id>
           <transport_id>jointnet_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
@@ -213,7 +229,6 @@
            announcements (1 s), which a swap does not need. -->
       <rtps>
         <userTransports>
-          <transport_id>jointnet_shm</transport_id>
           <transport_id>jointnet_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
@@ -241,6 +256,44 @@
     <participant profile_name="udp_only">
       <rtps>
         <userTransports>
+          <transport_id>jointnet_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>SIMPLE</discoveryProtocol>
+            <leaseDuration>
+              <sec>1</sec>
+            </leaseDuration>
+            <leaseAnnouncement>
+              <sec>0</sec>
+              <nanosec>250000000</nanosec>
+            </leaseAnnouncement>
+          </discovery_config>
+          <metatrafficUnicastLocatorList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <participant profile_name="shm_udp">
+      <!-- The default before session 8 (header: why it is no longer): shared memory for user data
+           between processes of this host, UDPv4 127.0.0.1 for discovery. Opt-in only. -->
+      <rtps>
+        <userTransports>
+          <transport_id>jointnet_shm</transport_id>
           <transport_id>jointnet_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

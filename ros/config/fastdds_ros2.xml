@@ -6,10 +6,12 @@
     export RMW_FASTRTPS_USE_QOS_FROM_XML=0
     export ROS_DOMAIN_ID=<the run's domain>      (jointnet run prints it; default 0)
     ros2 daemon stop; ros2 topic echo /joint_states
-  The same transports and discovery as jointnet's own participants (deploy/qos/jointnet_qos.xml,
-  jointnet_default): shared memory plus UDPv4 on 127.0.0.1 only, no multicast, unicast discovery
-  to 127.0.0.1 probing 64 participant ids (Fast DDS's default, 4, stops short of a run's n + 3
-  participants), and the initial announcements that make a peer match within ~0.1 s.
+  The same discovery as jointnet's own participants (deploy/qos/jointnet_qos.xml,
+  jointnet_default): UDPv4 on 127.0.0.1 only, no multicast, unicast discovery to 127.0.0.1
+  probing 64 participant ids (Fast DDS's default, 4, stops short of a run's n + 3 participants),
+  and the initial announcements that make a peer match within ~0.1 s. It also keeps shared memory
+  (between ROS 2 tools only: jointnet's participants have none since session 8, so a jointnet
+  system's samples reach this observer over UDP loopback).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>

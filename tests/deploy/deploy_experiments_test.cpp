@@ -128,9 +128,9 @@ TEST(LatencyBench, TransportAndReliabilityPickAProfileAndAVariant) {
   EXPECT_EQ(c("udp", "best-effort"), "udp_only/best_effort");
   EXPECT_EQ(c("datasharing", "reliable"), "shm_only/datasharing");
   EXPECT_EQ(c("datasharing", "best-effort"), "shm_only/datasharing_best_effort");
-  // Secure: the default profile instead of shm_only (the handshake stall; the data still SHM).
-  EXPECT_EQ(qos_choice("shm", "reliable", true).profile, "jointnet_default");
-  EXPECT_EQ(qos_choice("datasharing", "reliable", true).profile, "jointnet_default");
+  // Secure: shm_udp instead of shm_only (the handshake stall; the data still SHM).
+  EXPECT_EQ(qos_choice("shm", "reliable", true).profile, "shm_udp");
+  EXPECT_EQ(qos_choice("datasharing", "reliable", true).profile, "shm_udp");
   EXPECT_EQ(qos_choice("udp", "reliable", true).profile, "udp_only");
   EXPECT_THAT(config_error([] { qos_choice("tcp", "reliable"); }), HasSubstr("--transport 'tcp'"));
   EXPECT_THAT(config_error([] { qos_choice("shm", "sometimes"); }),

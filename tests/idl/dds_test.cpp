@@ -121,11 +121,13 @@ int count_shm(const fdds::DomainParticipantQos& qos) {
   return n;
 }
 
+// Localhost only, and no shared memory (session 8: a peer killed inside a shared-memory send
+// stalls or aborts the others; jointnet_qos.xml, tests/integration/shm_kill_test.cpp).
 TEST(QosProfiles, DefaultParticipantIsLocalhostOnly) {
   const auto qos = participant_profile(kDefaultParticipantProfile);
   EXPECT_FALSE(qos.transport().use_builtin_transports);
-  EXPECT_EQ(qos.transport().user_transports.size(), 2u);
-  EXPECT_EQ(count_shm(qos), 1);
+  EXPECT_EQ(qos.transport().user_transports.size(), 1u);
+  EXPECT_EQ(count_shm(qos), 0);
   expect_loopback_udp(qos, kDefaultParticipantProfile);
   EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
   EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
@@ -140,6 +142,15 @@ TEST(QosProfiles, UdpOnlyAndShmOnly) {
   EXPECT_FALSE(shm.transport().use_builtin_transports);
   EXPECT_EQ(shm.transport().user_transports.size(), 1u);
   EXPECT_EQ(count_shm(shm), 1);
+  // The opt-in shared-memory profile: the default before session 8.
+  const auto shm_udp = participant_profile("shm_udp");
+  EXPECT_FALSE(shm_udp.transport().use_builtin_transports);
+  EXPECT_EQ(shm_udp.transport().user_transports.size(), 2u);
+  EXPECT_EQ(count_shm(shm_udp), 1);
+  expect_loopback_udp(shm_udp, "shm_udp");
+  // The default's siblings have no shared memory either.
+  for (const char* name : {"jointnet_coordinator", "jointnet_swap_client"})
+    EXPECT_EQ(count_shm(participant_profile(name)), 0) << name;
 }
 
 // The participant as created (not only the profile as parsed) is localhost-only: the QoS the
@@ -149,7 +160,7 @@ TEST_F(DdsTest, CreatedParticipantUsesTheLocalhostOnlyProfile) {
   const fdds::DomainParticipantQos& qos = p.native().get_qos();
   EXPECT_EQ(qos.name().to_string(), "jointnet-test-created");
   EXPECT_FALSE(qos.transport().use_builtin_transports);
-  EXPECT_EQ(count_shm(qos), 1);
+  EXPECT_EQ(count_shm(qos), 0);
   expect_loopback_udp(qos, "created participant");
   EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
   EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());

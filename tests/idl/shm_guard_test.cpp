@@ -112,6 +112,7 @@ TEST_F(ShmGuard, AParticipantNeverTakesTheSharedMemoryPortsADeadProcessLeft) {
   ParticipantOptions o;
   o.name = "jointnet-shm-guard-test";
   o.domain = kDomain;
+  o.profile = "shm_udp";  // the default profile has no shared memory (session 8)
   const Participant participant(o);
   const std::vector<int> ports = held_ports(kDomain);
   ASSERT_FALSE(ports.empty()) << "the participant holds no shared-memory port of domain "

@@ -1,6 +1,6 @@
 # Real processes over real DDS on loopback (label "integration"). DDS domains: agent 171-179,
 # plant/lockstep 180-194, swap 200-209, bench latency 212-214, bench delay 220-229; safety 20-24;
-# security 30-33, jointnet run --watchdog-ms/--safe-law 34; bad data on the wire (fuzz) 35-36; a frozen plant 37; deployments on network namespaces (deploy_netns_test) 40-49; designer restart 62, a frozen designer 65;
+# security 30-33, jointnet run --watchdog-ms/--safe-law 34; bad data on the wire (fuzz) 35-36; a frozen plant 37; deployments on network namespaces (deploy_netns_test) 40-49; designer restart 62, a frozen designer 65, a sender killed mid-write (shm_kill_test) 66;
 # issue 14 (performance) 80-84: jointnet run --integrator 80; deployments in containers 85-87.
 set(_d ${CMAKE_CURRENT_LIST_DIR})
 set(_nodes jointnet jointnet-agent jointnet-plant jointnet-designer jointnet-pingpong)
@@ -81,3 +81,10 @@ jointnet_integration_test(NAME deploy_containers_test SOURCES ${_d}/deploy_conta
 # a flood of swap requests without a reply reader (domain 36).
 jointnet_integration_test(NAME fuzz_integration_test SOURCES ${_d}/fuzz_integration_test.cpp
                           LIBS jointnet::dds jointnet::analysis jointnet::launcher SERIAL)
+# Issue 12 / session 8: a sender SIGKILLed inside Fast DDS's shared-memory send path must not stop
+# the other senders' samples (DDS domain 63). shm_kill_writer is its helper process.
+add_executable(shm_kill_writer ${_d}/shm_kill_writer_main.cpp)
+target_link_libraries(shm_kill_writer PRIVATE jointnet::node jointnet_warnings)
+jointnet_integration_test(NAME shm_kill_test SOURCES ${_d}/shm_kill_test.cpp
+                          LIBS jointnet::deploy SERIAL)
+add_dependencies(shm_kill_test shm_kill_writer)

@@ -197,7 +197,8 @@ QosChoice qos_choice(const std::string& transport, const std::string& reliabilit
   if (reliability != "reliable" && reliability != "best-effort")
     throw ConfigError("--reliability '" + reliability + "' must be reliable or best-effort");
   const bool best_effort = reliability == "best-effort";
-  const std::string shm = secure ? dds::kDefaultParticipantProfile : "shm_only";
+  // Secure: SHM data with UDP discovery (qos_choice's doc); the default profile has no SHM.
+  const std::string shm = secure ? "shm_udp" : "shm_only";
   if (transport == "shm") return {shm, best_effort ? "best_effort" : "reliable"};
   if (transport == "udp") return {"udp_only", best_effort ? "best_effort" : "reliable"};
   if (transport == "datasharing")

@@ -50,15 +50,15 @@ struct LatencyBenchOptions {
 /// The participant profile and loop QoS variant of a transport × reliability choice
 /// (deploy/qos/jointnet_qos.xml, "Loop variants").
 struct QosChoice {
-  std::string profile;  ///< shm_only | udp_only
+  std::string profile;  ///< shm_only | udp_only | shm_udp
   std::string variant;  ///< reliable (the default state_*/command_* profiles), best_effort, ...
 };
 /// shm → shm_only, udp → udp_only, datasharing → shm_only with a data-sharing variant;
-/// best-effort → the best-effort variant. With `secure`, shm and datasharing use the default
-/// profile instead of shm_only (the data still goes through shared memory, discovery over UDP
-/// loopback): with shm_only, Fast DDS 2.9.1's security handshake between one pair of the six
-/// participants never finished in 2-4 of 6 secure runs (bench/RESULTS.md, session 7). Throws
-/// ConfigError naming --transport / --reliability on another value.
+/// best-effort → the best-effort variant. With `secure`, shm and datasharing use shm_udp (the
+/// default profile before session 8) instead of shm_only (the data still goes through shared
+/// memory, discovery over UDP loopback): with shm_only, Fast DDS 2.9.1's security handshake between
+/// one pair of the six participants never finished in 2-4 of 6 secure runs (bench/RESULTS.md,
+/// session 7). Throws ConfigError naming --transport / --reliability on another value.
 QosChoice qos_choice(const std::string& transport, const std::string& reliability,
                      bool secure = false);
 
