@@ -123,6 +123,13 @@ struct Harness {
     }
   }
 
+  /// Drops the PlantStatus samples received so far (a wait_plant after it sees only newer ones).
+  void drain_plant() {
+    dds::Received<dds::PlantStatusSample> s;
+    while (plant_status.take(s)) {
+    }
+  }
+
   void configure(const std::vector<agents::Gains>& g,
                  const std::vector<agents::ReferenceSpec>& refs) {
     const int n = static_cast<int>(g.size());
@@ -254,7 +261,10 @@ TEST_F(Safety, ColdStartHoldsHomeAndAKilledAgentGoesSafeAndResumesBumplessly) {
     ASSERT_TRUE(ran) << plant->log();
   }
 
-  // kill -9 of agent 2: its drive goes safe within the watchdog, PlantStatus says so.
+  // kill -9 of agent 2: its drive goes safe within the watchdog, PlantStatus says so. (Statuses
+  // queued before the kill are dropped first: on a starved machine one of them can already show
+  // the drive safe from an earlier watchdog trip, and the test would time nothing.)
+  h.drain_plant();
   agents[1]->signal(SIGKILL);
   const auto killed = Clock::now();
   const auto safe = h.wait_plant(
