@@ -20,7 +20,9 @@ void add_bench_command(CLI::App& app, ExitCode& exit_code) {
       "loop and per-hop latency, tick jitter and losses at 1 kHz, beside a same-run "
       "Fast DDS ping-pong floor");
   auto o = std::make_shared<deploy::LatencyBenchOptions>();
-  latency->add_option("--transport", o->transport, "shm | udp | datasharing")
+  latency
+      ->add_option("--transport", o->transport,
+                   "udp (default: the nodes' default profile, UDP loopback) | shm | datasharing")
       ->check(CLI::IsMember({"shm", "udp", "datasharing"}))
       ->capture_default_str();
   latency

@@ -43,7 +43,7 @@ class BenchLatency : public ::testing::Test {
 };
 
 TEST_F(BenchLatency, ReportsEveryHopTheFloorAndMonotonicTimestamps) {
-  const auto out = fresh_dir("shm");
+  const auto out = fresh_dir("udp");
   const auto r =
       run("bench latency --duration 3 --domain 212 --pingpong-count 2000 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -51,8 +51,8 @@ TEST_F(BenchLatency, ReportsEveryHopTheFloorAndMonotonicTimestamps) {
   EXPECT_THAT(r.output, HasSubstr("loop p50 / ping-pong p50"));
   const auto j = read_json(out / "latency.json");
   const auto& a = j["analysis"];
-  EXPECT_EQ(j["transport"], "shm");
-  EXPECT_EQ(j["profile"], "shm_only");
+  EXPECT_EQ(j["transport"], "udp");  // the default: the nodes' default transport
+  EXPECT_EQ(j["profile"], "udp_only");
   EXPECT_EQ(a["joints"], 4);
   EXPECT_EQ(a["ticks"], 3000);
   // Timestamps: every stamp of every joint-tick in order, ticks advancing by T.
@@ -70,10 +70,17 @@ TEST_F(BenchLatency, ReportsEveryHopTheFloorAndMonotonicTimestamps) {
   EXPECT_GT(h["loop_us"]["p50"].get<double>(), max_p50);
   EXPECT_LT(h["loop_us"]["p50"].get<double>(), sum_p999);
   // The floor was measured in the same run with the same profile and the loop is above it.
-  EXPECT_EQ(j["pingpong"]["profile"], "shm_only");
+  EXPECT_EQ(j["pingpong"]["profile"], "udp_only");
   EXPECT_EQ(j["pingpong"]["round_trips"], 2000);
   EXPECT_GT(j["pingpong"]["rtt_us"]["p50"].get<double>(), 0.0);
+  // ... and again after the loop: the floor is the mean of the two (issue 14, target 3).
+  EXPECT_EQ(j["pingpong_after"]["profile"], "udp_only");
+  EXPECT_EQ(j["pingpong_after"]["round_trips"], 2000);
+  const double before = j["pingpong"]["rtt_us"]["p50"].get<double>();
+  const double after = j["pingpong_after"]["rtt_us"]["p50"].get<double>();
+  EXPECT_DOUBLE_EQ(j["floor_p50_us"].get<double>(), 0.5 * (before + after));
   EXPECT_GT(j["loop_over_floor_p50"].get<double>(), 0.0);
+  EXPECT_THAT(r.output, HasSubstr("ping-pong RTT (after)"));
   // Losses: the agents' own counts are there. On loopback with reliable QoS nothing is lost on a
   // quiet machine, but a stall can cost states even so (KEEP_LAST 4 history: a reliable writer
   // replaces unacknowledged samples). Whatever the machine does, the counts are consistent: a

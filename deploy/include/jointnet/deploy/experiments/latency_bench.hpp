@@ -23,7 +23,7 @@ namespace jointnet::deploy {
 
 /// What `jointnet bench latency` takes.
 struct LatencyBenchOptions {
-  std::string transport = "shm";         ///< shm | udp | datasharing
+  std::string transport = "udp";  ///< udp (the product's default profile) | shm | datasharing
   std::string reliability = "reliable";  ///< reliable | best-effort
   double duration_s = 10.0;              ///< realtime run length (s), in (0, 3600]
   std::filesystem::path out = "jointnet-bench-latency";
