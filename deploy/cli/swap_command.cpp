@@ -84,7 +84,7 @@ void add_swap_command(CLI::App& app, ExitCode& exit_code) {
                 "design the new set before creating the DDS participant, not in a child process "
                 "while the participant discovers the designer node (benchmarks: the old order)");
   cmd->add_option("--domain", o->swap.node.domain, "DDS domain id (default $JOINTNET_DOMAIN or 0)")
-      ->check(CLI::Range(0, 232));
+      ->check(node::domain_id_validator());
   cmd->add_option("--qos-file", o->swap.node.qos_file, "QoS profile XML");
   cmd->add_option("--profile", o->swap.node.profile,
                   "participant profile (default: jointnet_swap_client if the QoS file has it, "

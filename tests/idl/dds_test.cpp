@@ -77,6 +77,18 @@ TEST(ResolveDomain, CliThenEnvThenZeroWithRangeCheck) {
   }
   EXPECT_THROW(resolve_domain(-1), jointnet::ConfigError);
   unsetenv("JOINTNET_DOMAIN");
+  // 231 is the last domain whose 64 initial-peer ports fit in 16 bits: on 232 Fast DDS 2.9 would
+  // exit(EXIT_FAILURE) while creating the participant, with no jointnet message.
+  EXPECT_EQ(resolve_domain(231), 231);
+  try {
+    resolve_domain(232);
+    FAIL() << "no throw";
+  } catch (const jointnet::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("--domain = 232 is out of range (expected a DDS domain "
+                                         "id 0..231): on 232 the 64 initial peers"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // --- the XML, as Fast DDS parses it -----------------------------------------------------------

@@ -74,6 +74,24 @@ TEST(NodeOptions, BadValuesAreUsageErrors) {
   }
 }
 
+// 232 is the RTPS maximum, but with the project's 64 initial peers Fast DDS 2.9 exits on it: a
+// usage error that says why, not a silent exit 1 from inside Fast DDS.
+TEST(NodeOptions, DomainTwoHundredThirtyTwoIsRefusedSayingWhy) {
+  jn::node::NodeOptions ok;
+  EXPECT_EQ(parse(ok, {"--domain", "231"}), -1);
+  EXPECT_EQ(ok.domain, 231);
+  for (const char* bad : {"232", "-1", "7x"}) {
+    jn::node::NodeOptions o;
+    testing::internal::CaptureStderr();
+    EXPECT_EQ(parse(o, {"--domain", bad}), jn::to_int(jn::ExitCode::kUsage)) << bad;
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_THAT(err, HasSubstr("is not an integer in 0..231")) << err;
+    if (std::string(bad) == "232") {
+      EXPECT_THAT(err, HasSubstr("port numbers above 65535")) << err;
+    }
+  }
+}
+
 TEST(RunMain, MapsErrorsToTheirExitCodes) {
   testing::internal::CaptureStderr();
   EXPECT_EQ(jn::node::run_main("t", [] { return 0; }), 0);

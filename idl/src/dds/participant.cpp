@@ -69,7 +69,7 @@ std::filesystem::path find_qos_file(const std::string& explicit_path) {
 }
 
 int resolve_domain(std::optional<int> cli_domain) {
-  constexpr int kMaxDomain = 232;
+  constexpr int kMaxDomain = kMaxDomainId;
   std::string origin = "--domain";
   long value = 0;
   if (cli_domain) {
@@ -89,7 +89,11 @@ int resolve_domain(std::optional<int> cli_domain) {
   if (value < 0 || value > kMaxDomain)
     throw ConfigError(origin + " = " + std::to_string(value) +
                       " is out of range (expected a DDS domain id 0.." +
-                      std::to_string(kMaxDomain) + ")");
+                      std::to_string(kMaxDomain) + ")" +
+                      (value == kMaxDomain + 1
+                           ? ": on 232 the 64 initial peers every jointnet participant probes get "
+                             "port numbers above 65535, and Fast DDS exits"
+                           : ""));
   return static_cast<int>(value);
 }
 

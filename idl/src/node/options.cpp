@@ -2,6 +2,7 @@
 
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "jointnet/error.hpp"
 
@@ -46,10 +47,32 @@ void add_secure_options(CLI::App& app, NodeOptions& o) {
                  "e.g. agent2, plant, designer)");
 }
 
+CLI::Validator domain_id_validator() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        int d = -1;
+        try {
+          std::size_t used = 0;
+          d = std::stoi(value, &used);
+          if (used != value.size()) d = -1;
+        } catch (const std::exception&) {
+          d = -1;
+        }
+        if (d >= 0 && d <= dds::kMaxDomainId) return {};
+        return "DDS domain id '" + value + "' is not an integer in 0.." +
+               std::to_string(dds::kMaxDomainId) +
+               (value == "232" ? " (232 is the RTPS maximum, but there the 64 initial peers every "
+                                 "jointnet participant probes get port numbers above 65535, and "
+                                 "Fast DDS exits)"
+                               : "");
+      },
+      "INT in [0 - " + std::to_string(dds::kMaxDomainId) + "]");
+}
+
 void add_node_options(CLI::App& app, NodeOptions& o, const std::string& profile_help,
                       NodeFlags flags) {
   app.add_option("--domain", o.domain, "DDS domain id (default $JOINTNET_DOMAIN, else 0)")
-      ->check(CLI::Range(0, 232));
+      ->check(domain_id_validator());
   app.add_option("--qos-file", o.qos_file,
                  "QoS profile XML (default $JOINTNET_QOS_FILE, else share/jointnet/qos/"
                  "jointnet_qos.xml of the installation or build tree)");

@@ -52,9 +52,15 @@ std::int64_t monotonic_ns() noexcept;
 /// Throws jointnet::Error naming the path (and where it came from) if it does not exist.
 std::filesystem::path find_qos_file(const std::string& explicit_path = {});
 
+/// The highest DDS domain id jointnet accepts. The RTPS port mapping allows 232, but every
+/// participant of the project's profiles probes 64 initial peers (maxInitialPeersRange), whose
+/// unicast ports 7400 + 250 d + 11 + 2 id exceed 65535 on domain 232 for ids above 62, and Fast
+/// DDS 2.9 then calls exit(EXIT_FAILURE) (NetworkFactory.cpp) at the participant's creation.
+inline constexpr int kMaxDomainId = 231;
+
 /// The DDS domain id: `cli_domain` if given, else $JOINTNET_DOMAIN if set, else 0.
-/// Throws ConfigError if the value is not an integer in [0, 232] (Fast DDS's port
-/// mapping limit), naming where it came from.
+/// Throws ConfigError if the value is not an integer in [0, kMaxDomainId], naming where it came
+/// from.
 int resolve_domain(std::optional<int> cli_domain);
 
 /// Name of the default participant profile in deploy/qos/jointnet_qos.xml (localhost only).

@@ -60,6 +60,10 @@ struct NodeFlags {
   bool quiet = true;     ///< --quiet
 };
 
+/// The --domain check of every command: an integer in 0..dds::kMaxDomainId, else a message
+/// saying why 232 is refused.
+CLI::Validator domain_id_validator();
+
 /// Adds the shared flags to `app`, filling `options`; a bad value (domain out of range, a bad
 /// --impair spec or CPU list) is a parse error that names the flag and the value.
 /// `profile_help`: what the node's --profile defaults to.
