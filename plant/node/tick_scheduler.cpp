@@ -113,6 +113,8 @@ TickScheduler::TickScheduler(const TickSchedulerOptions& o) : o_(o) {
   applied_u_ = o.initial_u.empty() ? std::vector<double>(n, 0.0) : o.initial_u;
   drive_.assign(n, dds::DriveState::kOk);
   fed_ns_.assign(n, 0);
+  fed_tick_.assign(n, 0);
+  watchdog_ticks_ = o.period_ns > 0 ? o.watchdog_ns / o.period_ns : 0;
   seen_ns_.assign(n, 0);
   for (auto* v : {&trips_, &safe_ticks_, &refused_, &deadline_misses_, &writers_lost_})
     v->assign(n, 0);
@@ -182,7 +184,9 @@ DriveUpdate TickScheduler::update_drives(std::int64_t now_ns,
   for (std::size_t i = 0; i < drive_.size(); ++i) {
     const double v = i < thetad.size() ? thetad[i] : 0.0;
     if (drive_[i] == dds::DriveState::kOk) {
-      if (now_ns - fed_ns_[i] <= o_.watchdog_ns) continue;
+      const bool fed_in_time = now_ns - fed_ns_[i] <= o_.watchdog_ns;
+      const bool fed_in_ticks = static_cast<std::int64_t>(k_) - fed_tick_[i] <= watchdog_ticks_;
+      if (fed_in_time && fed_in_ticks) continue;
       drive_[i] = dds::DriveState::kSafe;
       ++trips_[i];
       ++u.went_safe;
@@ -282,8 +286,12 @@ CommandAction TickScheduler::realtime_command(const dds::CommandSample& c, int i
   if (c.tick > k_) return drop(CommandVerdict::kFuture, i);
   if (static_cast<std::int64_t>(c.tick) <= last_applied_[iz])
     return drop(CommandVerdict::kStale, i);
-  last_applied_[iz] = static_cast<std::int64_t>(c.tick);
   const std::uint64_t late = k_ - c.tick;
+  // A command older than the watchdog (the plant catches up ticks after a freeze) neither feeds
+  // it nor takes a safe drive out of its safe law: it is stale for the drive.
+  if (drive_[iz] == dds::DriveState::kSafe && static_cast<std::int64_t>(late) > watchdog_ticks_)
+    return drop(CommandVerdict::kStale, i);
+  last_applied_[iz] = static_cast<std::int64_t>(c.tick);
   if (late == 0) {
     got_[iz] = true;
     --pending_;
@@ -297,6 +305,7 @@ CommandAction TickScheduler::realtime_command(const dds::CommandSample& c, int i
   a.ticks_late = late;
   if (!with_gains) return a;
   fed_ns_[iz] = std::max(fed_ns_[iz], receive_ns);
+  fed_tick_[iz] = std::max(fed_tick_[iz], static_cast<std::int64_t>(c.tick));
   if (safe) {
     drive_[iz] = dds::DriveState::kOk;
     a.ends_safe = true;

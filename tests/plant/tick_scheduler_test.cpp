@@ -560,6 +560,50 @@ TEST(TickSchedulerRealtime, SilentJointGoesToItsSafeLawAfterTheWatchdogAndResume
   EXPECT_EQ(s.counters().all_safe_ticks, 0u);  // the other joints kept their controller
 }
 
+// A plant frozen (SIGSTOP) while it waits for tick 1's commands finds them when it wakes, 2 s
+// later, received "now", and then catches up the ticks it missed back to back. The watchdog judges
+// the drive in the plant's own ticks too: tick 1's commands hold the drives for 5 ticks (5 ms, the
+// watchdog), not for 5 ms of a burst that covers 40 ticks in 0.4 ms (session 8: a frozen plant's
+// drives stayed out of their safe law for 591 caught-up ticks). A command that old neither feeds
+// the watchdog nor takes a safe drive out of its safe law; a current one does.
+TEST(TickSchedulerRealtime, TicksCaughtUpAfterAFreezeAreWatchedInTicksToo) {
+  TickScheduler s(realtime_options());  // watchdog 5 ms = 5 T
+  FakeTransport bus;
+  FakeClock clock;
+  s.start(clock.now);
+  for (int j = 1; j <= kJoints; ++j) feed(bus, s, j, 0);
+  run_tick(s, bus, clock);
+  const std::int64_t woke = s.tick_start_ns(1) + 2000 * kMs;
+  EXPECT_EQ(s.begin_tick(s.tick_start_ns(1)), 1u);
+  const std::array<double, kJoints> thetad{};
+  EXPECT_EQ(s.update_drives(s.tick_start_ns(1), thetad).went_safe, 0);
+  for (int j = 1; j <= kJoints; ++j)
+    EXPECT_EQ(s.on_command(command(j, 1), static_cast<std::uint16_t>(j), woke).verdict,
+              CommandVerdict::kApply);
+  s.close_sample();
+  s.complete_tick(woke + 100 * kUs);
+  std::uint64_t safe_at = 0;
+  std::uint64_t k = 2;
+  for (; k <= 40; ++k) {
+    const TickResult r = run_tick(s, bus, clock, woke + static_cast<std::int64_t>(k) * 10 * kUs);
+    if (r.drives.went_safe == kJoints && safe_at == 0) safe_at = k;
+  }
+  EXPECT_EQ(safe_at, 7u);  // 7 − 1 > 5 ticks
+  for (std::size_t i = 0; i < kJoints; ++i) {
+    EXPECT_EQ(s.drive()[i], dds::DriveState::kSafe) << i;
+    EXPECT_EQ(s.watchdog_trips()[i], 1u) << i;
+  }
+  // Tick 41: joint 2's command of tick 3 is stale for its safe drive, joint 3's of tick 41 resumes.
+  bus.send(2, 3, clock.now);
+  bus.send(3, 41, clock.now);
+  const TickResult r = run_tick(s, bus, clock, clock.now + 10 * kUs);
+  EXPECT_EQ(r.tick, 41u);
+  EXPECT_EQ(r.verdicts,
+            (std::vector<CommandVerdict>{CommandVerdict::kStale, CommandVerdict::kApply}));
+  EXPECT_EQ(s.drive()[1], dds::DriveState::kSafe);
+  EXPECT_EQ(s.drive()[2], dds::DriveState::kOk);
+}
+
 TEST(TickSchedulerRealtime, DampingLawBrakesTheMotorWithinTheVoltageLimit) {
   TickSchedulerOptions o = realtime_options();
   o.safe_law = SafeLaw::kDamping;
