@@ -287,10 +287,6 @@ CommandAction TickScheduler::realtime_command(const dds::CommandSample& c, int i
   if (static_cast<std::int64_t>(c.tick) <= last_applied_[iz])
     return drop(CommandVerdict::kStale, i);
   const std::uint64_t late = k_ - c.tick;
-  // A command older than the watchdog (the plant catches up ticks after a freeze) neither feeds
-  // it nor takes a safe drive out of its safe law: it is stale for the drive.
-  if (drive_[iz] == dds::DriveState::kSafe && static_cast<std::int64_t>(late) > watchdog_ticks_)
-    return drop(CommandVerdict::kStale, i);
   last_applied_[iz] = static_cast<std::int64_t>(c.tick);
   if (late == 0) {
     got_[iz] = true;
@@ -305,7 +301,7 @@ CommandAction TickScheduler::realtime_command(const dds::CommandSample& c, int i
   a.ticks_late = late;
   if (!with_gains) return a;
   fed_ns_[iz] = std::max(fed_ns_[iz], receive_ns);
-  fed_tick_[iz] = std::max(fed_tick_[iz], static_cast<std::int64_t>(c.tick));
+  fed_tick_[iz] = static_cast<std::int64_t>(k_);  // the plant's tick when it arrived
   if (safe) {
     drive_[iz] = dds::DriveState::kOk;
     a.ends_safe = true;

@@ -22,9 +22,10 @@
 /// voltage, applied_u(), from the start on: `initial_u` (the plant's holding voltage at home)
 /// until the joint's first command, then its commands. Realtime, update_drives() at each tick's
 /// start is the drive watchdog: a joint with no command computed with gains for `watchdog_ns`
-/// (of wall time, or of the plant's own time: a command for a tick more than watchdog_ns / T
-/// ticks before the current one feeds nothing, so the ticks a plant catches up in a burst after
-/// a freeze are judged as the drive would live them) goes to its safe law (0 V, or damping only: u
+/// (of wall time, or of the plant's own time: watchdog_ns / T ticks since the tick in which the
+/// last one arrived, so the ticks a plant catches up in a burst after a freeze are judged as the
+/// drive would live them; a command's own tick does not matter, so a steadily delayed loop is
+/// not a silent one) goes to its safe law (0 V, or damping only: u
 /// = −KDM θ̇ within ±V_max, from the measured motor velocity of the tick), says so (drive(), the
 /// counters, a DriveEvent) and leaves it only when a command of that joint computed with gains is
 /// applied again. A command without gains (kCommandNoGains) is applied while the drive is ok but
@@ -209,8 +210,8 @@ class TickScheduler {
 
   /// Realtime, at the start of the current tick (`now_ns`, after begin_tick and the measurement,
   /// before the states are published): the drive watchdog. A joint whose last command computed
-  /// with gains arrived more than watchdog_ns before `now_ns`, or was for a tick more than
-  /// watchdog_ns / T ticks before the current one, goes safe; every safe joint's
+  /// with gains arrived more than watchdog_ns before `now_ns`, or more than watchdog_ns / T
+  /// ticks before the current one, goes safe; every safe joint's
   /// applied_u() is its safe law of `thetad` (n measured motor velocities, rad/s). Lockstep:
   /// nothing changes.
   DriveUpdate update_drives(std::int64_t now_ns, std::span<const double> thetad) noexcept;
@@ -301,7 +302,7 @@ class TickScheduler {
   std::vector<double> applied_u_;           // per joint: what the drive applies now (V)
   std::vector<dds::DriveState> drive_;      // per joint
   std::vector<std::int64_t> fed_ns_;        // per joint: last command with gains (watchdog)
-  std::vector<std::int64_t> fed_tick_;      // per joint: the tick of that command (watchdog)
+  std::vector<std::int64_t> fed_tick_;      // per joint: the tick in which it arrived (watchdog)
   std::int64_t watchdog_ticks_ = 0;         // watchdog_ns / period_ns
   std::vector<std::int64_t> seen_ns_;       // per joint: last command of any kind (0: none)
   std::vector<std::uint64_t> trips_, safe_ticks_, refused_, deadline_misses_, writers_lost_;

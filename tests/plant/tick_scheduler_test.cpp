@@ -564,8 +564,8 @@ TEST(TickSchedulerRealtime, SilentJointGoesToItsSafeLawAfterTheWatchdogAndResume
 // later, received "now", and then catches up the ticks it missed back to back. The watchdog judges
 // the drive in the plant's own ticks too: tick 1's commands hold the drives for 5 ticks (5 ms, the
 // watchdog), not for 5 ms of a burst that covers 40 ticks in 0.4 ms (session 8: a frozen plant's
-// drives stayed out of their safe law for 591 caught-up ticks). A command that old neither feeds
-// the watchdog nor takes a safe drive out of its safe law; a current one does.
+// drives stayed out of their safe law for 591 caught-up ticks). The next command with gains
+// resumes a drive whatever its tick (a delayed loop is not a silent one).
 TEST(TickSchedulerRealtime, TicksCaughtUpAfterAFreezeAreWatchedInTicksToo) {
   TickScheduler s(realtime_options());  // watchdog 5 ms = 5 T
   FakeTransport bus;
@@ -593,15 +593,34 @@ TEST(TickSchedulerRealtime, TicksCaughtUpAfterAFreezeAreWatchedInTicksToo) {
     EXPECT_EQ(s.drive()[i], dds::DriveState::kSafe) << i;
     EXPECT_EQ(s.watchdog_trips()[i], 1u) << i;
   }
-  // Tick 41: joint 2's command of tick 3 is stale for its safe drive, joint 3's of tick 41 resumes.
-  bus.send(2, 3, clock.now);
-  bus.send(3, 41, clock.now);
+  // Tick 41: joint 3's (late) command of tick 30 resumes its drive; joint 2 stays safe.
+  bus.send(3, 30, clock.now);
   const TickResult r = run_tick(s, bus, clock, clock.now + 10 * kUs);
   EXPECT_EQ(r.tick, 41u);
-  EXPECT_EQ(r.verdicts,
-            (std::vector<CommandVerdict>{CommandVerdict::kStale, CommandVerdict::kApply}));
+  EXPECT_EQ(r.verdicts, (std::vector<CommandVerdict>{CommandVerdict::kApply}));
   EXPECT_EQ(s.drive()[1], dds::DriveState::kSafe);
   EXPECT_EQ(s.drive()[2], dds::DriveState::kOk);
+}
+
+// A loop whose commands all arrive 8 ticks late, one per tick (a delay experiment), is not a
+// silent one: the tick-based watchdog counts from the tick a command arrives in, not its own.
+TEST(TickSchedulerRealtime, ASteadilyDelayedLoopKeepsItsDrives) {
+  TickScheduler s(realtime_options());  // watchdog 5 ms = 5 T
+  FakeTransport bus;
+  FakeClock clock;
+  s.start(clock.now);
+  for (std::uint64_t k = 0; k < 40; ++k) {
+    if (k >= 8)
+      for (int j = 1; j <= kJoints; ++j) bus.send(j, k - 8, s.tick_start_ns(k) + 100 * kUs);
+    const TickResult r = run_tick(s, bus, clock);
+    if (k >= 8) {
+      EXPECT_EQ(r.applied.size(), 4u) << "tick " << k;
+    }
+  }
+  for (std::size_t i = 0; i < kJoints; ++i) {
+    EXPECT_EQ(s.drive()[i], dds::DriveState::kOk) << i;
+    EXPECT_EQ(s.watchdog_trips()[i], 1u) << i;  // the 8 silent ticks at the start only
+  }
 }
 
 TEST(TickSchedulerRealtime, DampingLawBrakesTheMotorWithinTheVoltageLimit) {
