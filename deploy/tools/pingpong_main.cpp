@@ -103,8 +103,11 @@ int run_pong(const Options& o, Notifier& wake, const jointnet::node::ShutdownSig
 }
 
 /// Prints the round trips' percentiles (and writes them as JSON with --json).
+/// `lost`: measured round trips without an answer within 1 s; `warmup_lost`: warm-up ones (the
+/// first pings can go out before the pong's writer has matched the ping's reader, and a volatile
+/// answer to a reader its writer does not know yet is never sent).
 void report(const Options& o, const Participant& participant, std::vector<double> rtt_us, int lost,
-            double wall_s) {
+            int warmup_lost, double wall_s) {
   std::sort(rtt_us.begin(), rtt_us.end());
   // The one percentile definition of jointnet (jointnet/deploy/analysis/metrics.hpp).
   const jointnet::deploy::Percentiles pc = jointnet::deploy::percentiles(rtt_us);
@@ -120,10 +123,10 @@ void report(const Options& o, const Participant& participant, std::vector<double
       participant.qos_variant().empty() ? "reliable" : participant.qos_variant();
   std::printf(
       "jointnet-pingpong: profile %s, variant %s, pong answers in its %s, %zu round trips (%d "
-      "lost), payload JointState %u B / JointCommand %u B\n"
+      "lost; %d of the warm-up), payload JointState %u B / JointCommand %u B\n"
       "  rtt_us min %.1f p50 %.1f p90 %.1f p99 %.1f p99.9 %.1f max %.1f (wall %.2f s)\n",
       participant.profile().c_str(), variant.c_str(), o.answer_in.c_str(), rtt_us.size(), lost,
-      ping_bytes, pong_bytes, min, p50, p90, p99, p999, max, wall_s);
+      warmup_lost, ping_bytes, pong_bytes, min, p50, p90, p99, p999, max, wall_s);
   if (o.json.empty()) return;
   const auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
   const nlohmann::json j{{"profile", participant.profile()},
@@ -131,6 +134,7 @@ void report(const Options& o, const Participant& participant, std::vector<double
                          {"answer_in", o.answer_in},
                          {"round_trips", rtt_us.size()},
                          {"lost", lost},
+                         {"warmup_lost", warmup_lost},
                          {"ping_bytes", ping_bytes},
                          {"pong_bytes", pong_bytes},
                          {"rtt_us",
@@ -157,7 +161,7 @@ int run_ping(const Options& o, Notifier& wake, const jointnet::node::ShutdownSig
   }
   std::vector<double> rtt_us;
   rtt_us.reserve(static_cast<std::size_t>(o.count));
-  int lost = 0;
+  int lost = 0, warmup_lost = 0;
   Received<CommandSample> c;
   const std::int64_t start_ns = monotonic_ns();
   for (int i = 0; i < o.warmup + o.count && !shutdown.requested(); ++i) {
@@ -177,13 +181,13 @@ int run_ping(const Options& o, Notifier& wake, const jointnet::node::ShutdownSig
     }
     const std::int64_t now = monotonic_ns();
     if (!got) {
-      ++lost;
+      ++(i >= o.warmup ? lost : warmup_lost);
       continue;
     }
     if (i >= o.warmup) rtt_us.push_back(static_cast<double>(now - s.publish_ns) * 1e-3);
   }
   const double wall_s = static_cast<double>(monotonic_ns() - start_ns) * 1e-9;
-  report(o, participant, rtt_us, lost, wall_s);
+  report(o, participant, rtt_us, lost, warmup_lost, wall_s);
   return jointnet::to_int(rtt_us.empty() ? jointnet::ExitCode::kNotDiscovered
                                          : jointnet::ExitCode::kOk);
 }

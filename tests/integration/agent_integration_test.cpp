@@ -427,7 +427,8 @@ TEST_F(AgentIntegration, PingPongReportsRoundTrips) {
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   const std::string j = read_file(json);
   EXPECT_NE(j.find("\"round_trips\": 300"), std::string::npos) << j;
-  EXPECT_NE(j.find("\"lost\": 0"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"lost\": 0"), std::string::npos) << j;  // of the 300 measured ones
+  EXPECT_NE(j.find("\"warmup_lost\""), std::string::npos) << j;
 }
 
 }  // namespace
