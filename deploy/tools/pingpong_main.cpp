@@ -103,9 +103,10 @@ int run_pong(const Options& o, Notifier& wake, const jointnet::node::ShutdownSig
 }
 
 /// Prints the round trips' percentiles (and writes them as JSON with --json).
-/// `lost`: measured round trips without an answer within 1 s; `warmup_lost`: warm-up ones (the
-/// first pings can go out before the pong's writer has matched the ping's reader, and a volatile
-/// answer to a reader its writer does not know yet is never sent).
+/// `lost`: measured round trips without an answer within 1 s; `warmup_lost`: warm-up ones (over
+/// UDP one was lost now and then; the likely cause, not verified: the first ping answered before
+/// the pong's writer has matched the ping's reader, and a volatile answer to a reader its writer
+/// does not know yet is never sent).
 void report(const Options& o, const Participant& participant, std::vector<double> rtt_us, int lost,
             int warmup_lost, double wall_s) {
   std::sort(rtt_us.begin(), rtt_us.end());
