@@ -3,7 +3,8 @@
 # (shm, udp, datasharing x reliable, best-effort), DURATION s each at 1 kHz, each beside its own
 # same-run ping-pong floor (the mean of a ping-pong before and one after the loop), then one Markdown table (the bench/RESULTS.md "Latency and jitter" rows).
 #   bench/latency_bench.sh BUILD_DIR DOMAIN_BASE [DURATION_S] [RT_PRIORITY] [OUT_DIR]
-# Env SUMMARY_MD: append the `make bench` row of issue 14's target 3 (shm, reliable) to this file.
+# Env SUMMARY_MD: append the `make bench` row of issue 14's target 3 (udp, reliable: the nodes'
+# default transport) to this file.
 # RT_PRIORITY > 0: plant, agents and ping-pong under SCHED_FIFO at that priority and mlockall
 # (root). Domains DOMAIN_BASE .. DOMAIN_BASE+5. Outputs (latency.json, plots) under OUT_DIR/<t>_<r>.
 set -euo pipefail
@@ -52,12 +53,12 @@ for t in ("shm", "udp", "datasharing"):
               f"| {a['tick']['period_stddev_us']:.1f} | {a['missed_ticks']} ({a['missed_ticks_pct']:.2f} %) "
               f"| {lost} / {missing} | {l_before}→{l_after} |")
 try:
-    j = json.load(open(f"{out}/shm_reliable/latency.json"))
+    j = json.load(open(f"{out}/udp_reliable/latency.json"))  # the nodes' default transport
     a = j["analysis"]; L = a["all_joints"]["loop_us"]
     met = a["missed_ticks_pct"] < 0.1 and L["p99"] < 500 and j["loop_over_floor_p50"] <= 1.3
     if md:
         with open(md, "a") as f:
-            f.write(f"| 3. Realtime 1 kHz (shm, reliable): < 0.1 % missed ticks, loop p99 < 500 us, "
+            f.write(f"| 3. Realtime 1 kHz (udp, reliable: the default): < 0.1 % missed ticks, loop p99 < 500 us, "
                     f"p50 <= 1.3x the floor | {a['missed_ticks_pct']:.3f} % missed, p99 {L['p99']:.0f} us, "
                     f"p50 {L['p50']:.0f} us = {j['loop_over_floor_p50']:.2f}x | ping-pong p50 "
                     f"{j.get('floor_p50_us') or j['pingpong']['rtt_us']['p50']:.0f} us (the mean of "
