@@ -2,7 +2,7 @@
 """Analysis of bench/swap_bench.sh: swap_analysis.py OUT_DIR SWAPS [--markdown=FILE]
 -> one JSON line + SUMMARY lines (+ the swap rows of the `make bench` summary appended to FILE).
 
-Reads OUT_DIR/{cli,cli_fixed,cli_default_profile,set,set_serial,client,client_fixed}.txt (the `swap_result` lines of
+Reads OUT_DIR/{cli,cli_fixed,set,client,client_fixed}.txt (the `swap_result` lines of
 `jointnet swap`), OUT_DIR/trace.csv (the plant's per-tick trace: tick, tick_wake_ns) and
 OUT_DIR/plant.json (the plant's summary). Every time is CLOCK_MONOTONIC ns of this host.
 """
@@ -13,7 +13,7 @@ import os
 import statistics
 import sys
 
-WAYS = ("cli", "cli_fixed", "cli_default_profile", "set", "set_serial", "client", "client_fixed")
+WAYS = ("cli", "cli_fixed", "cli_default_profile", "set", "client", "client_fixed")
 PARTS = ("total_ms", "design_ms", "participant_ms", "pdp_ms", "edp_ms", "local_ms", "stage_ms",
          "lead_ms", "lead_ticks")
 
@@ -67,10 +67,7 @@ def analyse(path, ticks, wakes):
             parts["lead_ticks"].append(k - ticks[at])
         if "loaded_ns" in x:  # a one-shot swap (or a client's first)
             parts["design_ms"].append(ms("loaded_ns", "start_ns"))
-            # After the check, or (a design in a child process, `set`) from the start: the
-            # participant is then created while the design runs.
-            after = "checked_ns" if int(x["checked_ns"]) <= int(x["participant_ns"]) else "start_ns"
-            parts["participant_ms"].append(ms("participant_ns", after))
+            parts["participant_ms"].append(ms("participant_ns", "checked_ns"))
             if int(x.get("designer_pdp_ns", 0)) > 0:
                 pdp = int(x["designer_pdp_ns"])
                 edp = max(int(x["request_matched_ns"]), int(x["reply_matched_ns"]))
@@ -100,7 +97,7 @@ def markdown_rows(out):
     return (row(f"swap, one-shot `jointnet swap` < 100 ms ({load})", "cli", "cli_fixed", 100.0) +
             row("swap, long-lived client (protocol) < 10 ms", "client_after_first",
                 "client_fixed_after_first", 10.0) +
-            row("swap, `jointnet swap --set Q5=2` < 100 ms", "set", "set_serial", 100.0))
+            row("swap, `jointnet swap --set Q5=2` < 100 ms", "set", "cli_fixed", 100.0))
 
 
 def main():

@@ -12,18 +12,14 @@
 #   cli_default_profile  sized lead, `--profile jointnet_default` (the discovery of issue 5: what
 #              the jointnet_swap_client profile and the deferred endpoints change)
 #   set        separate `jointnet swap --set Q5=2` processes: a redesign in the loop (each one
-#              followed by an unmeasured `--gains` swap back to the paper's set); the design runs
-#              in a child process while the client's participant discovers the designer node
-#   set_serial the same with `--design-before-discovery` (design, then discovery: the order
-#              before issue 14; the same-run baseline of `set`)
+#              followed by an unmeasured `--gains` swap back to the paper's set)
 #   client     one `jointnet swap --repeat SWAPS --alternate-with FILE` process (one participant
 #              that stays matched with the designer: a long-lived tool or a gain scheduler)
 #   client_fixed  the same with `--lead-ticks BASELINE_LEAD`
 # Per swap, all CLOCK_MONOTONIC on this host (the swap_result line, the plant's trace):
 #   total       = tick_wake_ns[activation tick] - start   (the issue's figure)
 #   design      = loaded_ns - start        (robot load + the design or the gains file + model)
-#   participant = participant_ns - checked_ns   (creating the client's DDS participant; for `set`,
-#                 whose design runs meanwhile in a child process: participant_ns - start)
+#   participant = participant_ns - checked_ns   (creating the client's DDS participant)
 #   pdp         = designer_pdp_ns - participant_ns   (SPDP: the designer's participant found)
 #   edp         = max(request_matched_ns, reply_matched_ns) - designer_pdp_ns   (SEDP)
 #   local       = send - start         (everything before the request is written)
@@ -80,8 +76,6 @@ for s in $(seq 1 "$swaps"); do
   swap cli_fixed --gains "$other" --lead-ticks "$base_lead" --profile jointnet_default
   swap cli_default_profile --gains "$set_file" --profile jointnet_default
   swap set --set Q5=2
-  swap back --gains "$out/a.yaml"
-  swap set_serial --set Q5=2 --design-before-discovery
   swap back --gains "$out/a.yaml"
 done
 for way in client client_fixed; do

@@ -80,9 +80,6 @@ void add_swap_command(CLI::App& app, ExitCode& exit_code) {
                   "wait this long to discover the designer node")
       ->capture_default_str();
   cmd->add_option("--gains-out", o->swap.gains_out, "also save the new set to this gains file");
-  cmd->add_flag("--design-before-discovery", o->swap.design_before_discovery,
-                "design the new set before creating the DDS participant, not in a child process "
-                "while the participant discovers the designer node (benchmarks: the old order)");
   cmd->add_option("--domain", o->swap.node.domain, "DDS domain id (default $JOINTNET_DOMAIN or 0)")
       ->check(node::domain_id_validator());
   cmd->add_option("--qos-file", o->swap.node.qos_file, "QoS profile XML");

@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <thread>
 
 #include "jointnet/dds/status_board.hpp"
@@ -268,17 +269,38 @@ TEST(PendingPlot, DrawsOnlyWhenLetGoAndReadsEmptyCells) {
   std::filesystem::remove_all(dir);
 }
 
-// A run that fails before its outputs exist stops its waiting plotter and leaves no start file.
+/// Whether a process whose command line contains `text` runs (a scan of /proc).
+bool process_with_argument_runs(const std::string& text) {
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    std::ifstream in(e.path() / "cmdline");
+    const std::string cmdline((std::istreambuf_iterator<char>(in)),
+                              std::istreambuf_iterator<char>());
+    if (cmdline.find(text) != std::string::npos) return true;
+  }
+  return false;
+}
+
+// A run that fails before its outputs exist stops its waiting plotter with it; a plotter whose
+// script is missing says so when it is let go.
 TEST(PendingPlot, ANeverLetGoPlotterIsStoppedWithTheRun) {
   if (::access("/usr/bin/python3", X_OK) != 0) GTEST_SKIP() << "no /usr/bin/python3";
   const auto dir = std::filesystem::temp_directory_path() /
                    ("jointnet_pending_plot_stop_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  const auto t0 = std::chrono::steady_clock::now();
-  { PendingPlot plot("plot_run.py", {dir.string()}, dir / "plot.log", dir / "plot.start"); }
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(3));
-  EXPECT_FALSE(std::filesystem::exists(dir / "plot.start"));
-  const PendingPlot missing("no_such_plot.py", {dir.string()}, dir / "plot.log", dir / "x");
+  {
+    PendingPlot plot("plot_run.py", {dir.string()}, dir / "plot.log", dir / "plot.start");
+    bool started = false;
+    for (int i = 0; i < 500 && !started; ++i) {
+      started = process_with_argument_runs(dir.string());
+      if (!started) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_TRUE(started) << "the plotter never ran";
+  }
+  EXPECT_FALSE(process_with_argument_runs(dir.string())) << "the plotter outlived its run";
+  PendingPlot missing("no_such_plot.py", {dir.string()}, dir / "plot.log", dir / "x");
+  const PlotRun r = missing.run();
+  EXPECT_FALSE(r.ok);
+  EXPECT_THAT(r.warning, HasSubstr("no_such_plot.py"));
   std::filesystem::remove_all(dir);
 }
 

@@ -472,7 +472,7 @@ TEST_F(DdsTest, AForgedJointIdOnAJointsTopicIsDeliveredButCountsNoDeadlineMiss) 
 
 // A ReaderHook sees each sample in the thread that delivers it and decides its fate: consumed
 // (never queued, nobody woken) or queued and woken. The agent computes its command in the hook
-// (issue 14, domain 84). A wake-up is counted as a change of the notifier's generation; the 5 ms
+// (issue 14, domain 67). A wake-up is counted as a change of the notifier's generation; the 5 ms
 // deadline of the command topic wakes it too, so those are subtracted. (Both participants are in
 // this process, so Fast DDS delivers intra-process, in the writing thread; between processes it is
 // the receiving participant's transport thread.)
@@ -492,8 +492,8 @@ TEST_F(DdsTest, AReaderHookConsumesQueuesQuietlyOrWakesInTheDeliveringThread) {
     std::vector<std::uint64_t> ticks;
     bool stamped = true;
   };
-  Participant pub({"jointnet-test-agent", 84, "", kDefaultParticipantProfile});
-  Participant sub({"jointnet-test-plant", 84, "", kDefaultParticipantProfile});
+  Participant pub({"jointnet-test-agent", 67, "", kDefaultParticipantProfile});
+  Participant sub({"jointnet-test-plant", 67, "", kDefaultParticipantProfile});
   Notifier wake;
   Reader<CommandTopic> r(sub, JointTopic{1}, &wake);
   Hook hook;

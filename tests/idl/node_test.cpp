@@ -80,15 +80,17 @@ TEST(NodeOptions, DomainTwoHundredThirtyTwoIsRefusedSayingWhy) {
   jn::node::NodeOptions ok;
   EXPECT_EQ(parse(ok, {"--domain", "231"}), -1);
   EXPECT_EQ(ok.domain, 231);
-  for (const char* bad : {"232", "-1", "7x"}) {
+  for (const auto& [bad, why] :
+       {std::pair{"232",
+                  "is out of range (expected a DDS domain id 0..231): on 232 the 64 initial "
+                  "peers every jointnet participant probes get port numbers above 65535"},
+        std::pair{"-1", "is out of range (expected a DDS domain id 0..231)"},
+        std::pair{"7x", "'7x' is not an integer"}}) {
     jn::node::NodeOptions o;
     testing::internal::CaptureStderr();
     EXPECT_EQ(parse(o, {"--domain", bad}), jn::to_int(jn::ExitCode::kUsage)) << bad;
     const std::string err = testing::internal::GetCapturedStderr();
-    EXPECT_THAT(err, HasSubstr("is not an integer in 0..231")) << err;
-    if (std::string(bad) == "232") {
-      EXPECT_THAT(err, HasSubstr("port numbers above 65535")) << err;
-    }
+    EXPECT_THAT(err, HasSubstr(why)) << err;
   }
 }
 

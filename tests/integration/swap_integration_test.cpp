@@ -325,8 +325,8 @@ TEST_F(Swap, RealtimeRefusalsAbortRetryAndRestartKeepEveryJointOnOneVersion) {
            "bounds");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_THAT(r.err, HasSubstr("exceeds the bound |Kp| <= 1"));
-  // A redesign (--set) runs in a child process while the client discovers the designer node
-  // (issue 14, target 4): its errors and its check's refusal come back as they were.
+  // A redesign (--set): a bad value is an error naming it, and the design's local check refuses a
+  // set beyond the bounds before anything is sent.
   r = swap(kDomain, {"--set", "Q5=abc"}, dir, "set_bad");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_THAT(r.err, HasSubstr("abc"));
@@ -425,7 +425,7 @@ TEST_F(Swap, RealtimeRefusalsAbortRetryAndRestartKeepEveryJointOnOneVersion) {
       << w.describe() << agents[1]->log_tail();
   EXPECT_THAT(slurp(dir / "agent2b.log"), ::testing::Not(HasSubstr("accepted gains v1")));
 
-  // 5. A redesign with --set commits: v4, designed in the client's child process, saved too.
+  // 5. A redesign with --set commits: v4, designed by the client, saved too.
   r = swap(kDomain,
            {"--set", "Q5=2", "--gains-out", (dir / "q5.yaml").string(), "--lead-ticks", "200",
             "--stage-timeout-ms", "5000"},

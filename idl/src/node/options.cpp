@@ -54,17 +54,16 @@ CLI::Validator domain_id_validator() {
         try {
           std::size_t used = 0;
           d = std::stoi(value, &used);
-          if (used != value.size()) d = -1;
+          if (used != value.size()) return "'" + value + "' is not an integer";
         } catch (const std::exception&) {
-          d = -1;
+          return "'" + value + "' is not an integer";
         }
-        if (d >= 0 && d <= dds::kMaxDomainId) return {};
-        return "DDS domain id '" + value + "' is not an integer in 0.." +
-               std::to_string(dds::kMaxDomainId) +
-               (value == "232" ? " (232 is the RTPS maximum, but there the 64 initial peers every "
-                                 "jointnet participant probes get port numbers above 65535, and "
-                                 "Fast DDS exits)"
-                               : "");
+        try {
+          dds::resolve_domain(d);  // the one range check, and its message
+        } catch (const ConfigError& e) {
+          return e.what();
+        }
+        return {};
       },
       "INT in [0 - " + std::to_string(dds::kMaxDomainId) + "]");
 }

@@ -60,8 +60,8 @@ struct NodeFlags {
   bool quiet = true;     ///< --quiet
 };
 
-/// The --domain check of every command: an integer in 0..dds::kMaxDomainId, else a message
-/// saying why 232 is refused.
+/// The --domain check of every command: an integer that dds::resolve_domain accepts (0..
+/// dds::kMaxDomainId), else resolve_domain's message (which says why 232 is refused).
 CLI::Validator domain_id_validator();
 
 /// Adds the shared flags to `app`, filling `options`; a bad value (domain out of range, a bad

@@ -33,9 +33,6 @@ struct LiveSwapOptions {
   int repeat = 1;              ///< swaps to run, alternating the set and alternate_with
   std::string alternate_with;  ///< the second set of a repeated swap (a gains file)
   int interval_ms = 500;       ///< pause between repeated swaps (ms)
-  /// Design in this process before creating the participant (the order before issue 14), instead
-  /// of in a child process while the participant discovers the designer node: for benchmarks.
-  bool design_before_discovery = false;
 };
 
 /// One swap request and the designer node's answer (CLOCK_MONOTONIC ns).
@@ -59,9 +56,8 @@ struct LiveSwapResult {
   ExitCode exit_code = ExitCode::kOk;  ///< the worst outcome's swap_exit_code, kSwapRefused
 };
 
-/// Loads or designs the set and checks it locally (shape, values, bounds, the new closed loop on
-/// the designer's linear model): a design runs in a child process forked before any DDS thread
-/// exists, while the participant is created and discovers the designer node. Then it sends
+/// Loads or designs the set (before any DDS thread: a design forks CSDP), checks it locally
+/// (shape, values, bounds, the new closed loop on the designer's linear model), then sends
 /// `repeat` requests on one participant, calling `on_attempt` after each reply (with the result
 /// so far). `start_ns`:
 /// CLOCK_MONOTONIC ns when the command started. Throws ConfigError on bad options or files,
