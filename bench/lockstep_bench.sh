@@ -18,6 +18,10 @@
 #   default    the nodes' defaults (the agent computes its command in its DDS listener);
 #   baseline   the path before issue 14 (`jointnet-agent --compute-in node`: the listener queues
 #              the state and wakes the node's thread, which computes and writes);
+#   low        the nodes' defaults with Fast DDS's event thread lowered (`--dds-event-thread low`:
+#              nice 19, what `jointnet run --mode lockstep` does by default; no effect under
+#              RT_PRIORITY > 0). Each round then also runs a 5000-round-trip ping-pong with
+#              `--dds-event-thread low`, the floor with the same setting (column "RTT low").
 #   shm        the nodes' defaults on the shared-memory profile (plant and agents with
 #              `--profile shm_udp`: the default profile before session 8, which has no shared
 #              memory since; deploy/qos/jointnet_qos.xml says why). The ping-pong of every round
@@ -37,8 +41,9 @@ flags() {  # flags WAY: sets AGENT_FLAGS
   case $1 in
     default) AGENT_FLAGS=""; NODE_FLAGS="" ;;
     baseline) AGENT_FLAGS="--compute-in node"; NODE_FLAGS="" ;;
+    low) AGENT_FLAGS=""; NODE_FLAGS="--dds-event-thread low" ;;
     shm) AGENT_FLAGS=""; NODE_FLAGS="--profile shm_udp" ;;
-    *) echo "unknown way '$1' in WAYS (default, baseline, shm)" >&2; exit 64 ;;
+    *) echo "unknown way '$1' in WAYS (default, baseline, low, shm)" >&2; exit 64 ;;
   esac
   export AGENT_FLAGS NODE_FLAGS
 }
@@ -52,6 +57,10 @@ for r in $(seq 1 "$rounds"); do
     /usr/bin/time -f "%U %S" -o "$out/r$r.pingpong$c.cpu" "${rt[@]}" "$build/deploy/jointnet-pingpong" \
       --role both --domain "$domain" --count "$c" --warmup 500 --quiet --json "$out/r$r.pingpong$c.json" >/dev/null
   done
+  if [[ " $ways " == *" low "* ]]; then
+    "${rt[@]}" "$build/deploy/jointnet-pingpong" --role both --domain "$domain" --count 5000 \
+      --warmup 500 --quiet --dds-event-thread low --json "$out/r$r.pingpong_low.json" >/dev/null
+  fi
   for w in $ways; do
     flags "$w"
     run "r$r.$w.short" "$short" $((domain + 1))
@@ -69,14 +78,19 @@ def cpu(name):
     return float(u) + float(s)
 joints = int(__import__("os").environ.get("JOINTS", "4"))
 rows = {w: [] for w in ways}
+import os
+low_rtt = "low" in ways
 print("| round | way | ping-pong RTT p50 µs | CPU per RTT µs | tick p50 µs | tick / RTT | CPU per tick "
       "µs (all processes) | floor = CPU / cores µs | tick / floor | n × CPU per RTT / cores µs "
-      "| real-time factor | load 1 min (before→after) |")
-print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+      "| real-time factor |" + (" RTT low p50 µs | tick / RTT low |" if low_rtt else "") +
+      " load 1 min (before→after) |")
+print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|" + ("---:|---:|" if low_rtt else "") + "---|")
 for r in range(1, rounds + 1):
     rtt = json.load(open(f"{out}/r{r}.pingpong5000.json"))["rtt_us"]["p50"]
     cpu_rtt = (cpu(f"r{r}.pingpong5000") - cpu(f"r{r}.pingpong1000")) / 4000 * 1e6
     load = open(f"{out}/r{r}.load").read().split()
+    rtt_low = (json.load(open(f"{out}/r{r}.pingpong_low.json"))["rtt_us"]["p50"]
+               if low_rtt else float("nan"))
     for w in ways:
         s, l = summary(f"r{r}.{w}.short"), summary(f"r{r}.{w}.long")
         tick = l["tick_wall_us"]["p50"]
@@ -84,19 +98,22 @@ for r in range(1, rounds + 1):
         floor = per_tick / cores
         law = joints * cpu_rtt / cores
         rows[w].append((rtt, cpu_rtt, tick, tick / rtt, per_tick, floor, tick / floor, law,
-                        l["realtime_factor"]))
+                        l["realtime_factor"], rtt_low, tick / rtt_low))
+        extra = f" {rtt_low:.1f} | {tick / rtt_low:.2f} |" if low_rtt else ""
         print(f"| {r} | {w} | {rtt:.1f} | {cpu_rtt:.1f} | {tick:.1f} | {tick / rtt:.2f} | {per_tick:.1f} "
-              f"| {floor:.1f} | {tick / floor:.2f} | {law:.1f} | {l['realtime_factor']:.2f} "
-              f"| {load[0]}→{load[3]} |")
+              f"| {floor:.1f} | {tick / floor:.2f} | {law:.1f} | {l['realtime_factor']:.2f} |{extra}"
+              f" {load[0]}→{load[3]} |")
 base = ways[-1]
 mb = [statistics.median(c) for c in zip(*rows[base])]
 for w in ways:
     m = [statistics.median(c) for c in zip(*rows[w])]
+    extra = f" {m[9]:.1f} | {m[10]:.2f} |" if low_rtt else ""
     print(f"| **median** | {w} | {m[0]:.1f} | {m[1]:.1f} | {m[2]:.1f} | **{m[3]:.2f}** | {m[4]:.1f} "
-          f"| {m[5]:.1f} | {m[6]:.2f} | {m[7]:.1f} | {m[8]:.2f} | |")
+          f"| {m[5]:.1f} | {m[6]:.2f} | {m[7]:.1f} | {m[8]:.2f} |{extra} |")
     print(f"SUMMARY way={w} tick/RTT={m[3]:.2f} tick_p50={m[2]:.1f}us rtt_p50={m[0]:.1f}us "
           f"cpu_per_rtt={m[1]:.1f}us cpu_per_tick={m[4]:.1f}us floor={m[5]:.1f}us "
-          f"tick/floor={m[6]:.2f} tick_vs_{base}={m[2] / mb[2]:.2f} cpu_vs_{base}={m[4] / mb[4]:.2f}")
+          f"tick/floor={m[6]:.2f} tick_vs_{base}={m[2] / mb[2]:.2f} cpu_vs_{base}={m[4] / mb[4]:.2f}"
+          + (f" rtt_low={m[9]:.1f}us tick/rtt_low={m[10]:.2f}" if low_rtt else ""))
     md = __import__("os").environ.get("SUMMARY_MD")
     if md and w == ways[0]:
         with open(md, "a") as f:

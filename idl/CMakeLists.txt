@@ -16,6 +16,7 @@ add_library(jointnet::idl ALIAS jointnet_idl)
 
 add_library(jointnet_dds STATIC
   src/dds/convert.cpp
+  src/dds/event_thread.cpp
   src/dds/impairment.cpp
   src/dds/participant.cpp
   src/dds/samples.cpp

@@ -39,6 +39,7 @@ class AgentNode final : private dds::ReaderHook<dds::StateSample> {
         d.gains.topic_name().c_str(), d.references.topic_name().c_str(),
         d.commits.topic_name().c_str(), d.commands.topic_name().c_str(),
         d.status.topic_name().c_str());
+    log_.info("%s", d.participant.event_thread().describe().c_str());
     if (o.node.impairment.active())
       log_.info("impairment %s (seed %llu) on:%s%s%s%s", dds::describe(o.node.impairment).c_str(),
                 static_cast<unsigned long long>(o.node.impairment.seed),

@@ -48,6 +48,12 @@ void add_launch_options(CLI::App& cmd, deploy::LaunchOptions& l) {
       "when another run on this host uses it)");
   cmd.add_option("--rt-priority", l.nodes.realtime.rt_priority,
                  "run plant and agents under SCHED_FIFO at PRIORITY (root)");
+  cmd.add_option("--dds-event-thread", l.dds_event_thread,
+                 "Fast DDS's event thread in the plant and the agents: low (nice 19; no effect "
+                 "under --rt-priority), keep, or auto: low in lockstep, keep in realtime (beside "
+                 "other busy processes a realtime loop stalls behind a lowered event thread)")
+      ->check(CLI::IsMember({"auto", "low", "keep"}))
+      ->capture_default_str();
   cmd.add_option(
       "--qos-file", l.nodes.qos_file,
       "QoS profile XML for every process (default: share/jointnet/qos/jointnet_qos.xml)");

@@ -102,7 +102,10 @@ def main() -> int:
         ax2.set_xlabel("time (s)")
         ax2.grid(True, alpha=0.4)
         fig.suptitle(f"jointnet {summary['experiment']} ({summary['mode']}), phase {phase}", fontsize=9)
-        fig.tight_layout()
+        # Fixed margins instead of tight_layout(), which laid every figure out twice (a third of
+        # the script's time, part of a run's end to end, issue 14); tight_layout chose left
+        # 0.089-0.111 and hspace 0.097-0.12 for the paper's plots.
+        fig.subplots_adjust(left=0.12, right=0.979, top=0.887, bottom=0.106, hspace=0.13)
         fig.savefig(os.path.join(run, f"{phase}_j{joint}.png"), dpi=85)
         plt.close(fig)
     if pid == 0:

@@ -75,6 +75,7 @@ class PlantNode {
         static_cast<unsigned long long>(s_->id), participant.domain(),
         participant.profile().c_str(), participant.qos_file().string().c_str(), o.watchdog_ms,
         describe(o.safe_law).c_str());
+    log_.info("%s", participant.event_thread().describe().c_str());
     if (o.node.impairment.active())
       log_.info("impairment %s (seed %llu) on %s%s", dds::describe(o.node.impairment).c_str(),
                 static_cast<unsigned long long>(o.node.impairment.seed),
@@ -476,6 +477,7 @@ class PlantNode {
     r.safe_law = o_.safe_law;
     r.qos_profile = dds_->participant.profile();
     r.qos_variant = dds_->participant.qos_variant();
+    r.event_thread = dds_->participant.event_thread().describe();
     r.realtime = rt_.items;
     r.status_write_ns = status_write_ns_;
     if (o_.node.impairment.active())  // (of the last participant, after a rebuild)

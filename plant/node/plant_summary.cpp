@@ -106,7 +106,8 @@ nlohmann::json plant_summary(const PlantRunInfo& run, const TickScheduler& s,
   j["foreign_commands"] = c.foreign;
   j["bad_value_commands"] = c.bad_value;
   j["qos"] = {{"profile", run.qos_profile},
-              {"variant", run.qos_variant.empty() ? "reliable" : run.qos_variant}};
+              {"variant", run.qos_variant.empty() ? "reliable" : run.qos_variant},
+              {"event_thread", run.event_thread}};
   j["realtime"] = realtime_json(run.realtime);
   if (run.impairment) j["impairment"] = impairment_json(*run.impairment);
   if (s.mode() == PlantMode::kRealtime) add_realtime(j, s, trace);

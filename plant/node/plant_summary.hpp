@@ -36,7 +36,8 @@ struct PlantRunInfo {
   SafeLawSpec safe_law;                       ///< the safe law (--safe-law)
   std::vector<std::int64_t> status_write_ns;  ///< each PlantStatus write (ns); empty: none
   std::string qos_profile;                    ///< the participant profile
-  std::string qos_variant;  ///< loop QoS variant ("" = the default, reported "reliable")
+  std::string event_thread;  ///< what was done to Fast DDS's event thread (describe())
+  std::string qos_variant;   ///< loop QoS variant ("" = the default, reported "reliable")
   std::vector<node::RealtimeItem> realtime;     ///< the real-time settings tried
   std::optional<CommandImpairment> impairment;  ///< set when the shim was active
   std::string integrator = "cvode";             ///< the integrator's name (--integrator)

@@ -124,6 +124,29 @@ TEST(NodeCommands, NothingSetNothingPassedButTheDomain) {
     EXPECT_FALSE(has(p, flag)) << flag;
 }
 
+// Fast DDS's event thread (dds/event_thread.hpp): lowered by default in lockstep, kept in a
+// realtime run (priority inversion beside other busy processes), or as asked; never the
+// designer's.
+TEST(NodeCommands, TheEventThreadIsLoweredInLockstepOnlyUnlessAsked) {
+  LaunchOptions o;
+  o.robot = "arm.yaml";
+  o.mode = "lockstep";
+  EXPECT_TRUE(lower_event_thread(o));
+  EXPECT_EQ(value_of(agent_command("/bin/a", o, 3, 1), "--dds-event-thread"), "low");
+  EXPECT_EQ(value_of(plant_command("/bin/p", o, 3, 6.0, "t.csv"), "--dds-event-thread"), "low");
+  EXPECT_FALSE(has(designer_command("/bin/d", o, 3, "g"), "--dds-event-thread"));
+  o.dds_event_thread = "keep";
+  EXPECT_FALSE(has(agent_command("/bin/a", o, 3, 1), "--dds-event-thread"));
+  o.mode = "realtime";
+  o.dds_event_thread = "auto";
+  EXPECT_FALSE(lower_event_thread(o));
+  EXPECT_FALSE(has(plant_command("/bin/p", o, 3, 6.0, "t.csv"), "--dds-event-thread"));
+  o.nodes.realtime.rt_priority = 80;
+  EXPECT_FALSE(lower_event_thread(o));
+  o.dds_event_thread = "low";
+  EXPECT_EQ(value_of(agent_command("/bin/a", o, 3, 2), "--dds-event-thread"), "low");
+}
+
 /// Expects validate() to refuse the default options changed by `change`, naming `message`.
 template <class F>
 void expect_invalid(F change, const std::string& message) {

@@ -9,11 +9,19 @@
 #include <memory>
 #include <mutex>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <condition_variable>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -468,6 +476,156 @@ TEST_F(DdsTest, AForgedJointIdOnAJointsTopicIsDeliveredButCountsNoDeadlineMiss) 
               static_cast<unsigned long long>(r.health().deadline_misses - misses), ms);
   EXPECT_GE(r.health().deadline_misses, misses + 5);
   EXPECT_GT(r.health().last_deadline_miss_ns, 0);
+}
+
+// The classifier that finds Fast DDS's event thread (event_thread.hpp): a thread in a timed
+// std::condition_variable wait is one; a thread waiting without a timeout, or in a read, is not.
+TEST(EventThread, OnlyATimedPrivateFutexWaitLooksLikeTheEventThread) {
+  std::mutex m;
+  std::condition_variable cv;
+  bool stop = false;
+  std::atomic<pid_t> timed{0}, untimed{0}, reading{0};
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  std::thread a([&] {
+    timed = ::gettid();
+    std::unique_lock lock(m);
+    while (!stop) cv.wait_for(lock, 10s);
+  });
+  std::thread b([&] {
+    untimed = ::gettid();
+    std::unique_lock lock(m);
+    cv.wait(lock, [&] { return stop; });
+  });
+  std::thread c([&] {
+    reading = ::gettid();
+    char x;
+    (void)!::read(fds[0], &x, 1);
+  });
+  // Until each has reached its wait (at most 5 s on a loaded machine).
+  const auto give_up = std::chrono::steady_clock::now() + 5s;
+  auto in_syscall = [](pid_t tid, long nr) {
+    std::ifstream f("/proc/self/task/" + std::to_string(tid) + "/syscall");
+    long got = -2;
+    return tid != 0 && (f >> got) && got == nr;
+  };
+  while (!(in_syscall(timed, SYS_futex) && in_syscall(untimed, SYS_futex) &&
+           in_syscall(reading, SYS_read)) &&
+         std::chrono::steady_clock::now() < give_up)
+    std::this_thread::sleep_for(1ms);
+  EXPECT_TRUE(in_timed_private_futex_wait(timed));
+  EXPECT_FALSE(in_timed_private_futex_wait(untimed));
+  EXPECT_FALSE(in_timed_private_futex_wait(reading));
+  EXPECT_FALSE(in_timed_private_futex_wait(::gettid()));  // running
+  EXPECT_FALSE(in_timed_private_futex_wait(0));           // no such thread
+  const std::vector<pid_t> all = process_threads();
+  for (const pid_t t : {pid_t(timed), pid_t(untimed), pid_t(reading), ::gettid()})
+    EXPECT_TRUE(std::binary_search(all.begin(), all.end(), t)) << t;
+  {
+    std::lock_guard lock(m);
+    stop = true;
+  }
+  cv.notify_all();
+  ASSERT_EQ(::write(fds[1], "x", 1), 1);
+  a.join();
+  b.join();
+  c.join();
+  ::close(fds[0]);
+  ::close(fds[1]);
+}
+
+// Fast DDS runs every Reader's deadline timer on the participant's event thread: the thread the
+// Participant lowered to nice 19 must be the one that calls on_requested_deadline_missed, and the
+// only thread the participant's creation put at nice 19 (an earlier test's shared-memory
+// participant may have left Fast DDS's per-process SHM watchdog thread there). By default
+// (lower_event_thread false) nothing is changed (domain 68).
+TEST_F(DdsTest, TheThreadLoweredIsTheEventThreadThatFiresTheDeadlines) {
+  struct Spy final : fdds::DataReaderListener {
+    void on_requested_deadline_missed(fdds::DataReader*,
+                                      const fdds::RequestedDeadlineMissedStatus&) override {
+      tid.store(::gettid());
+    }
+    std::atomic<pid_t> tid{0};
+  } spy;
+  auto lowered = [] {  // the threads of this process not at nice 0
+    std::set<pid_t> v;
+    for (const pid_t t : process_threads())
+      if (::getpriority(PRIO_PROCESS, t) != 0) v.insert(t);
+    return v;
+  };
+  const std::set<pid_t> before = lowered();
+  {
+    // The default: nothing changed.
+    Participant untouched({"jointnet-test-event-thread", 68, "", kDefaultParticipantProfile});
+    EXPECT_TRUE(untouched.event_thread().tids.empty()) << untouched.event_thread().describe();
+    EXPECT_EQ(lowered(), before);
+  }
+  ParticipantOptions o{"jointnet-test-event-thread", 68, "", kDefaultParticipantProfile};
+  o.lower_event_thread = true;
+  Participant p(o);
+  const EventThreadReport& e = p.event_thread();
+  std::printf("[ event thread ] %s\n", e.describe().c_str());
+  ASSERT_EQ(e.tids.size(), 1u) << e.describe();
+  EXPECT_EQ(e.setting, "nice 19");
+  EXPECT_EQ(::getpriority(PRIO_PROCESS, e.tids[0]), kLoweredEventThreadNice);
+  std::set<pid_t> expected = before;
+  expected.insert(e.tids[0]);
+  EXPECT_EQ(lowered(), expected);
+  Reader<CommandTopic> r(p, JointTopic{1});
+  Writer<CommandTopic> w(p, JointTopic{1});
+  ASSERT_TRUE(r.wait_for_matched(1, 10s));
+  ASSERT_TRUE(w.wait_for_matched(1, 10s));
+  ASSERT_EQ(r.native().set_listener(&spy, fdds::StatusMask::requested_deadline_missed()),
+            ReturnCode_t::RETCODE_OK);
+  CommandSample c;
+  c.joint_id = 1;
+  ASSERT_TRUE(w.write(c));  // then silent: the 5 ms deadline is missed
+  const auto give_up = std::chrono::steady_clock::now() + 5s;
+  while (spy.tid.load() == 0 && std::chrono::steady_clock::now() < give_up)
+    std::this_thread::sleep_for(1ms);
+  r.native().set_listener(nullptr);
+  EXPECT_EQ(spy.tid.load(), e.tids[0]);
+}
+
+// Under a real-time policy (a node's --rt-priority) the event thread keeps the policy it
+// inherited (event_thread.hpp says why not SCHED_FIFO 1; domain 69; needs root or CAP_SYS_NICE).
+TEST_F(DdsTest, AnEventThreadUnderSchedFifoKeepsItsPolicy) {
+  std::string report, error;
+  int policy = -1, priority = -1;
+  bool refused = false;
+  std::thread t([&] {
+    sched_param sp{};
+    sp.sched_priority = 20;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+      refused = true;
+      return;
+    }
+    const std::vector<pid_t> before = process_threads();
+    try {
+      ParticipantOptions o{"jointnet-test-event-thread-rt", 69, "", kDefaultParticipantProfile};
+      o.lower_event_thread = true;
+      Participant p(o);
+      report = p.event_thread().describe();
+      if (!p.event_thread().tids.empty()) error = "a thread was lowered";
+      for (const pid_t tid : process_threads())  // every thread the participant started
+        if (!std::binary_search(before.begin(), before.end(), tid) &&
+            in_timed_private_futex_wait(tid)) {
+          sched_param got{};
+          policy = sched_getscheduler(tid);
+          if (sched_getparam(tid, &got) == 0) priority = got.sched_priority;
+        }
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  });
+  t.join();
+  if (refused) GTEST_SKIP() << "SCHED_FIFO not permitted here";
+  std::printf("[ under SCHED_FIFO 20 ] %s\n", report.c_str());
+  EXPECT_EQ(error, "");
+  EXPECT_NE(report.find("left alone"), std::string::npos) << report;
+  EXPECT_NE(report.find("real-time policy kept"), std::string::npos) << report;
+  EXPECT_EQ(policy, SCHED_FIFO);
+  EXPECT_EQ(priority, 20);
 }
 
 // A ReaderHook sees each sample in the thread that delivers it and decides its fate: consumed

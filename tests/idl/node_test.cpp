@@ -37,10 +37,11 @@ int parse(jn::node::NodeOptions& o, std::vector<std::string> args) {
 
 TEST(NodeOptions, EverySharedFlagRoundTripsThroughToArgs) {
   jn::node::NodeOptions a;
-  ASSERT_EQ(parse(a, {"--domain", "17", "--qos-file", "/q.xml", "--profile", "udp_only",
-                      "--qos-variant", "best_effort", "--impair", "delay=2ms,loss=1%",
-                      "--rt-priority", "40", "--cpus", "0-1", "--mlockall", "--quiet"}),
-            -1);
+  ASSERT_EQ(
+      parse(a, {"--domain", "17", "--qos-file", "/q.xml", "--profile", "udp_only", "--qos-variant",
+                "best_effort", "--impair", "delay=2ms,loss=1%", "--rt-priority", "40", "--cpus",
+                "0-1", "--mlockall", "--dds-event-thread", "low", "--quiet"}),
+      -1);
   EXPECT_EQ(a.domain, 17);
   EXPECT_EQ(a.impairment.delay_ns, 2'000'000);
   EXPECT_DOUBLE_EQ(a.impairment.loss, 0.01);
@@ -51,7 +52,10 @@ TEST(NodeOptions, EverySharedFlagRoundTripsThroughToArgs) {
   EXPECT_EQ(b.realtime.rt_priority, 40);
   EXPECT_EQ(b.realtime.cpus, "0-1");
   EXPECT_TRUE(b.realtime.mlockall);
+  EXPECT_TRUE(b.dds_event_low);
   const auto p = b.participant("jointnet-test");
+  EXPECT_TRUE(p.lower_event_thread);
+  EXPECT_FALSE(jn::node::NodeOptions{}.participant("jointnet-test").lower_event_thread);
   EXPECT_EQ(p.domain, 17);
   EXPECT_EQ(p.profile, "udp_only");
   EXPECT_EQ(p.qos_variant, "best_effort");
@@ -65,7 +69,8 @@ TEST(NodeOptions, BadValuesAreUsageErrors) {
                                               {"--impair", "loss=150%"},
                                               {"--cpus", "3-1"},
                                               {"--qos-variant", "fastest"},
-                                              {"--rt-priority", "100"}}) {
+                                              {"--rt-priority", "100"},
+                                              {"--dds-event-thread", "lowest"}}) {
     jn::node::NodeOptions o;
     testing::internal::CaptureStderr();
     EXPECT_EQ(parse(o, bad), jn::to_int(jn::ExitCode::kUsage)) << bad[0];

@@ -132,9 +132,15 @@ OnFault on_fault_policy(const LaunchOptions& o) noexcept {
   return o.mode == "realtime" ? OnFault::kContinue : OnFault::kStop;
 }
 
+bool lower_event_thread(const LaunchOptions& o) noexcept {
+  if (o.dds_event_thread != "auto") return o.dds_event_thread == "low";
+  return o.mode == "lockstep";
+}
+
 node::NodeOptions agent_node_options(const LaunchOptions& o, int domain) {
   node::NodeOptions n = o.nodes;
   n.domain = domain;
+  n.dds_event_low = lower_event_thread(o);
   n.impair = o.impair_agents;
   n.quiet = false;
   return n;
@@ -143,6 +149,7 @@ node::NodeOptions agent_node_options(const LaunchOptions& o, int domain) {
 node::NodeOptions plant_node_options(const LaunchOptions& o, int domain) {
   node::NodeOptions n = o.nodes;
   n.domain = domain;
+  n.dds_event_low = lower_event_thread(o);
   n.impair = o.impair_plant;
   n.quiet = true;  // its summary goes to stdout (phases/<tag>.plant.json), warnings to the log
   return n;

@@ -237,8 +237,13 @@ Participant::Participant(const ParticipantOptions& options)
     // Never take a shared-memory port a dead process left: live senders may still map its old
     // segment (Fast DDS 2.9.1; see DeadShmPortGuard). Held only while the participant is made.
     const DeadShmPortGuard dead_ports(domain_);
+    const std::vector<pid_t> threads_before = process_threads();
     participant_ =
         factory->create_participant(domain_, qos, discovery_.get(), fdds::StatusMask::none());
+    if (participant_ != nullptr && options.lower_event_thread)
+      event_thread_ = lower_event_threads(threads_before);
+    else
+      event_thread_.note = "not asked to lower it";
   }
   if (participant_ != nullptr) {
     const auto& lease = qos.wire_protocol().builtin.discovery_config.leaseDuration;

@@ -14,6 +14,7 @@ dds::ParticipantOptions NodeOptions::participant(const std::string& name,
                             profile.empty() ? default_profile : profile};
   p.qos_variant = qos_variant;
   p.impairment = impairment;
+  p.lower_event_thread = dds_event_low;
   if (!secure.empty())
     p.security = dds::security_files(
         secure, secure_identity.empty() ? dds::default_identity(name) : secure_identity);
@@ -31,6 +32,7 @@ std::vector<std::string> NodeOptions::to_args() const {
     v.insert(v.end(), {"--rt-priority", std::to_string(realtime.rt_priority)});
   if (!realtime.cpus.empty()) v.insert(v.end(), {"--cpus", realtime.cpus});
   if (realtime.mlockall) v.emplace_back("--mlockall");
+  if (dds_event_low) v.insert(v.end(), {"--dds-event-thread", "low"});
   if (quiet) v.emplace_back("--quiet");
   if (!secure.empty())  // absolute: a child may run in another folder
     v.insert(v.end(), {"--secure", std::filesystem::absolute(secure).string()});
@@ -120,6 +122,13 @@ void add_node_options(CLI::App& app, NodeOptions& o, const std::string& profile_
             "CPU LIST"));
     app.add_flag("--mlockall", o.realtime.mlockall,
                  "lock all memory (mlockall); reported if refused");
+    app.add_option_function<std::string>(
+           "--dds-event-thread", [&o](const std::string& s) { o.dds_event_low = s == "low"; },
+           "keep (the default) or low: Fast DDS's event thread (its timers) at nice 19, so that "
+           "it yields the CPU to the loop's threads (a shorter lockstep tick on an otherwise "
+           "idle machine; beside other busy processes it can stall the loop; no effect under "
+           "--rt-priority)")
+        ->check(CLI::IsMember({"keep", "low"}));
   }
   if (flags.quiet) app.add_flag("--quiet", o.quiet, "log only warnings and errors");
   add_secure_options(app, o);

@@ -36,6 +36,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "jointnet/dds/event_thread.hpp"
 #include "jointnet/dds/impairment.hpp"
 #include "jointnet/dds/security.hpp"
 #include "jointnet/dds/topics.hpp"
@@ -102,6 +103,9 @@ struct ParticipantOptions {
   using ParticipantEvent =
       std::function<void(const std::string& guid, const std::string& name, bool alive)>;
   ParticipantEvent on_participant;
+  /// Lower Fast DDS's event thread of this participant to nice 19 (event_thread.hpp; not under a
+  /// real-time policy); false (the default): leave it as Fast DDS starts it.
+  bool lower_event_thread = false;
 };
 
 /// The loop QoS variant as the Participant uses it: `variant`, with "reliable" (the default
@@ -181,6 +185,8 @@ class Participant {
   /// This participant's lease duration (its profile's leaseDuration) in ns: a remote
   /// participant that hears nothing from it for that long drops it; 0: infinite.
   std::int64_t lease_ns() const noexcept { return lease_ns_; }
+  /// What was done to Fast DDS's event thread of this participant (options.lower_event_thread).
+  const EventThreadReport& event_thread() const noexcept { return event_thread_; }
   /// CLOCK_MONOTONIC ns at which this participant first discovered (SPDP, before any endpoint
   /// matching) a remote participant named `name` (its ParticipantOptions::name); 0: not yet.
   /// Recorded by a participant listener that only stores the time; for discovery measurements.
@@ -239,6 +245,7 @@ class Participant {
   std::string profile_;
   std::string variant_;
   std::int64_t lease_ns_ = 0;
+  EventThreadReport event_thread_;
   /// The variant's loop profiles use data sharing: Fast DDS 2.9 refuses data sharing for keyed
   /// types ("Data sharing cannot be used with keyed data types"), so the loop types (state,
   /// command) are registered without their key. Each per-joint topic carries one joint, so the

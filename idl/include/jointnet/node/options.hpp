@@ -32,7 +32,10 @@ struct NodeOptions {
   std::string impair;              ///< --impair as given ("" = off); parsed into `impairment`
   dds::ImpairmentSpec impairment;  ///< parsed from `impair` by add_node_options' callback
   RealtimeOptions realtime;        ///< --rt-priority, --cpus, --mlockall
-  bool quiet = false;              ///< --quiet: warnings and errors only
+  /// --dds-event-thread low: lower Fast DDS's event thread of the node's participant
+  /// (dds/event_thread.hpp); false (keep, the default): left as Fast DDS starts it.
+  bool dds_event_low = false;
+  bool quiet = false;  ///< --quiet: warnings and errors only
   /// --secure DIR: DDS-Security with the files of a `jointnet security init` directory (empty:
   /// off). Passed on to children (to_args); each uses its own identity there.
   std::string secure;
@@ -56,7 +59,7 @@ struct NodeOptions {
 /// --qos-variant, --impair or real-time settings).
 struct NodeFlags {
   bool loop = true;      ///< --qos-variant and --impair
-  bool realtime = true;  ///< --rt-priority, --cpus, --mlockall
+  bool realtime = true;  ///< --rt-priority, --cpus, --mlockall, --dds-event-thread
   bool quiet = true;     ///< --quiet
 };
 
