@@ -96,9 +96,10 @@ EventThreadReport lower_event_threads(const std::vector<pid_t>& before,
       r.setting = "nice " + std::to_string(kLoweredEventThreadNice);
     } else {
       // A real-time thread is kept: lowered to SCHED_FIFO 1 beside SCHED_FIFO 50 loop threads,
-      // a lockstep agent's thread spun at 100 % waiting for it and starved the machine
-      // (event_thread.hpp).
-      refuse(tid, policy < 0 ? std::strerror(errno) : "real-time policy kept");
+      // Fast DDS's flow-controller thread spun at 100 % waiting for it (event_thread.hpp).
+      refuse(tid, policy < 0                                   ? std::strerror(errno)
+                  : policy == SCHED_FIFO || policy == SCHED_RR ? "real-time policy kept"
+                                                               : "its scheduling policy is kept");
       continue;
     }
     r.tids.push_back(tid);

@@ -22,9 +22,11 @@
 /// Only a thread under SCHED_OTHER (or SCHED_BATCH) is lowered. Under a real-time policy (a
 /// node's --rt-priority) the thread is kept. Tried at SCHED_FIFO 1 beside SCHED_FIFO 50 loop
 /// threads: lowered by hand 0.6 s after the start, the lockstep tick was 0.8x (6 runs); lowered
-/// from the participant's creation, in both starts tried a Fast DDS thread of two agents spun at
-/// 100 % of a core each (waiting, it seems, for the event thread, which then never ran), and
-/// with the kernel's real-time throttling off the machine stalled until they were killed.
+/// from the participant's creation, in all three starts tried an agent's Fast DDS flow-controller
+/// thread (FlowControllerImpl::run: a loop of try_lock on a writer's mutex) spun at 100 % of a
+/// core at SCHED_FIFO 50, while the event thread, which held that mutex, waited runnable at
+/// priority 1 on the same core; with the kernel's real-time throttling off the machine stalled
+/// until they were killed (perf with --call-graph dwarf, the loop pinned to one core).
 
 /// Fast DDS 2.9 has no setting for its threads' priorities (thread settings came in later
 /// versions), so the thread is found from outside: the threads a participant's creation started
