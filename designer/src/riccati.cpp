@@ -210,14 +210,16 @@ double stable_radius_limit(const Eigen::MatrixXd& A) {
   return 1.0 - 100.0 * std::numeric_limits<double>::epsilon() * std::max(1.0, A.norm());
 }
 
+[[noreturn]] void throw_not_stable(const char* what, double rho) {
+  std::ostringstream os;
+  os << what << ": the closed loop is not stable (spectral radius " << rho
+     << " >= 1), so the steady-state covariance does not exist";
+  throw InfeasibleError(os.str());
+}
+
 SchurForm stable_schur(const Eigen::MatrixXd& A, const char* what) {
   SchurForm f = schur_form(A, what);
-  if (!(f.rho < stable_radius_limit(A))) {
-    std::ostringstream os;
-    os << what << ": the closed loop is not stable (spectral radius " << f.rho
-       << " >= 1), so the steady-state covariance does not exist";
-    throw InfeasibleError(os.str());
-  }
+  if (!(f.rho < stable_radius_limit(A))) throw_not_stable(what, f.rho);
   return f;
 }
 
@@ -281,12 +283,7 @@ ComplexSchurForm complex_schur_form(const Eigen::MatrixXd& A, const char* what) 
 
 ComplexSchurForm complex_stable_schur(const Eigen::MatrixXd& A, const char* what) {
   ComplexSchurForm f = complex_schur_form(A, what);
-  if (!(f.rho < 1.0)) {
-    std::ostringstream os;
-    os << what << ": the closed loop is not stable (spectral radius " << f.rho
-       << " >= 1), so the steady-state covariance does not exist";
-    throw InfeasibleError(os.str());
-  }
+  if (!(f.rho < 1.0)) throw_not_stable(what, f.rho);
   return f;
 }
 

@@ -164,6 +164,7 @@ TEST(LaunchOptionsValidate, NamesTheOptionAndTheValue) {
   const LaunchOptions defaults;
   EXPECT_NO_THROW(validate(defaults));
   expect_invalid([](auto& o) { o.mode = "sideways"; }, "--mode 'sideways'");
+  expect_invalid([](auto& o) { o.dds_event_thread = "lowest"; }, "--dds-event-thread 'lowest'");
   expect_invalid([](auto& o) { o.feedforward = std::nan(""); }, "--feedforward");
   expect_invalid([](auto& o) { o.setup_timeout_s = 0; }, "--setup-timeout 0");
   expect_invalid([](auto& o) { o.lockstep_timeout_ms = -5; }, "--lockstep-timeout-ms -5");

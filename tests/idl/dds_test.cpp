@@ -566,7 +566,7 @@ TEST_F(DdsTest, TheThreadLoweredIsTheEventThreadThatFiresTheDeadlines) {
   const EventThreadReport& e = p.event_thread();
   std::printf("[ event thread ] %s\n", e.describe().c_str());
   ASSERT_EQ(e.tids.size(), 1u) << e.describe();
-  EXPECT_EQ(e.setting, "nice 19");
+  EXPECT_NE(e.describe().find(": nice 19"), std::string::npos) << e.describe();
   EXPECT_EQ(::getpriority(PRIO_PROCESS, e.tids[0]), kLoweredEventThreadNice);
   std::set<pid_t> expected = before;
   expected.insert(e.tids[0]);

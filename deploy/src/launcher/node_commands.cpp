@@ -71,6 +71,8 @@ bool processes_once(const LaunchOptions& o, bool has_hooks) {
 void validate(const LaunchOptions& o) {
   if (o.mode != "lockstep" && o.mode != "realtime")
     throw ConfigError("--mode '" + o.mode + "' must be lockstep or realtime");
+  if (o.dds_event_thread != "auto" && o.dds_event_thread != "low" && o.dds_event_thread != "keep")
+    throw ConfigError("--dds-event-thread '" + o.dds_event_thread + "' must be auto, low or keep");
   if (!std::isfinite(o.feedforward)) throw ConfigError("--feedforward must be finite");
   if (o.setup_timeout_s <= 0)
     throw ConfigError("--setup-timeout " + std::to_string(o.setup_timeout_s) + " must be > 0 s");

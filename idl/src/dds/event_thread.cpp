@@ -31,7 +31,7 @@ std::string EventThreadReport::describe() const {
     return os.str();
   }
   for (std::size_t i = 0; i < tids.size(); ++i) os << (i == 0 ? " " : ", ") << tids[i];
-  os << ": " << setting;
+  os << ": nice " << kLoweredEventThreadNice;
   if (!note.empty()) os << " (" << note << ")";
   return os.str();
 }
@@ -93,7 +93,6 @@ EventThreadReport lower_event_threads(const std::vector<pid_t>& before,
         refuse(tid, std::strerror(errno));
         continue;
       }
-      r.setting = "nice " + std::to_string(kLoweredEventThreadNice);
     } else {
       // A real-time thread is kept: lowered to SCHED_FIFO 1 beside SCHED_FIFO 50 loop threads,
       // Fast DDS's flow-controller thread spun at 100 % waiting for it (event_thread.hpp).

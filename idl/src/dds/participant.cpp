@@ -237,7 +237,8 @@ Participant::Participant(const ParticipantOptions& options)
     // Never take a shared-memory port a dead process left: live senders may still map its old
     // segment (Fast DDS 2.9.1; see DeadShmPortGuard). Held only while the participant is made.
     const DeadShmPortGuard dead_ports(domain_);
-    const std::vector<pid_t> threads_before = process_threads();
+    const std::vector<pid_t> threads_before =
+        options.lower_event_thread ? process_threads() : std::vector<pid_t>{};
     participant_ =
         factory->create_participant(domain_, qos, discovery_.get(), fdds::StatusMask::none());
     if (participant_ != nullptr && options.lower_event_thread)

@@ -49,8 +49,7 @@ inline constexpr int kLoweredEventThreadNice = 19;
 
 /// What lower_event_threads() found and did.
 struct EventThreadReport {
-  std::vector<pid_t> tids;  ///< the event thread(s) lowered (normally one); empty: none
-  std::string setting;      ///< what they got ("nice 19"); empty: nothing
+  std::vector<pid_t> tids;  ///< the event thread(s) lowered to kLoweredEventThreadNice; empty: none
   std::string note;         ///< why nothing (or not everything) was changed
   /// One line, e.g. "DDS event thread 1234: nice 19" or "DDS event thread: left alone (...)".
   std::string describe() const;
