@@ -3,8 +3,9 @@
 # command's start to its exit: design, processes, the 5 phases, plots and report), with one set
 # of processes for every phase (--processes once, the default) against fresh processes per phase
 # (--processes per-phase, the baseline), ROUNDS interleaved rounds; `once` also without plots, and
-# with Fast DDS's event thread kept (`once_event0`, `--dds-event-thread keep`: a lockstep run lowers
-# it by default, deploy/README.md).
+# with Fast DDS's event thread lowered (`once_low`, `--dds-event-thread low`: not the default, it
+# can abort a node when a peer leaves, deploy/README.md; session 9's `once_event0` was the thread
+# kept, when lockstep lowered it by default).
 #   bench/experiment_bench.sh BUILD_DIR DOMAIN [ROUNDS] [OUT_DIR] [SUMMARY_MD]
 # Prints a Markdown row per run and the medians; SUMMARY_MD: append the `make bench` row.
 # The stage columns come from summary.json's timeline_s: start-up (the command's start to every
@@ -15,16 +16,16 @@ build=${1:?build dir}; domain=${2:?domain}; rounds=${3:-3}
 out=${4:-$(mktemp -d /tmp/jointnet_experiment_bench.XXXXXX)}; summary_md=${5:-}
 mkdir -p "$out"
 echo "# $(date -u +%FT%TZ) nproc=$(nproc) $(lscpu | grep 'Model name' | sed 's/  */ /g') build=$build out=$out" >&2
-ways=(once once_no_plots per-phase once_event0)
+ways=(once once_no_plots per-phase once_low)
 # once_rt: `--processes once --rt-priority 50` (SCHED_FIFO for the plant and the agents; root or
 # CAP_SYS_NICE only): a lockstep tick is a chain of wake-ups, which a busy machine's scheduler
 # delays; under SCHED_FIFO the other load waits instead.
 [[ $(id -u) -eq 0 ]] && ways+=(once_rt)
 for r in $(seq 1 "$rounds"); do
   for w in "${ways[@]}"; do
-    base=${w%_no_plots}; base=${base%_rt}; base=${base%_event0}
+    base=${w%_no_plots}; base=${base%_rt}; base=${base%_low}
     args=(--processes "$base"); [[ $w == *_no_plots ]] && args+=(--no-plots)
-    [[ $w == *_event0 ]] && args+=(--dds-event-thread keep)
+    [[ $w == *_low ]] && args+=(--dds-event-thread low)
     [[ $w == *_rt ]] && args+=(--rt-priority 50)
     echo "$(cut -d' ' -f1 /proc/loadavg)" >"$out/r$r.$w.load"
     start=$(date +%s.%N)
@@ -76,8 +77,8 @@ for w in ways:
 if "once" in med and "per-phase" in med:
     ratio = med["once"][0] / med["per-phase"][0]
     rt = f" once_rt={med['once_rt'][0]:.2f}s ({med['once_rt'][1]:.2f}x)" if "once_rt" in med else ""
-    if "once_event0" in med:
-        rt += f" once_event0={med['once_event0'][0]:.2f}s ({med['once_event0'][1]:.2f}x)"
+    if "once_low" in med:
+        rt += f" once_low={med['once_low'][0]:.2f}s ({med['once_low'][1]:.2f}x)"
     print(f"SUMMARY once={med['once'][0]:.2f}s ({med['once'][1]:.2f}x real time) "
           f"per-phase={med['per-phase'][0]:.2f}s ratio={ratio:.2f}{rt}")
     if summary_md:
@@ -87,7 +88,7 @@ if "once" in med and "per-phase" in med:
             f.write(f"| 5. Paper experiment in lockstep, one set of processes: >= 5x real time end to end "
                     f"| {med['once'][0]:.2f} s = {med['once'][1]:.2f}x (without plots {med.get('once_no_plots', [0, 0])[1]:.2f}x; "
                     f"with --rt-priority 50 {med.get('once_rt', [0, 0])[1]:.2f}x; "
-                    f"event thread kept {med.get('once_event0', [0, 0])[1]:.2f}x) "
+                    f"event thread lowered {med.get('once_low', [0, 0])[1]:.2f}x) "
                     f"| per-phase processes {med['per-phase'][0]:.2f} s = {med['per-phase'][1]:.2f}x "
                     f"| {'met' if met else '**not met** (met with --rt-priority 50)' if rt_met else '**not met**'} |\n")
 PY

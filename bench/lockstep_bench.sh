@@ -19,7 +19,7 @@
 #   baseline   the path before issue 14 (`jointnet-agent --compute-in node`: the listener queues
 #              the state and wakes the node's thread, which computes and writes);
 #   low        the nodes' defaults with Fast DDS's event thread lowered (`--dds-event-thread low`:
-#              nice 19, what `jointnet run --mode lockstep` does by default; no effect under
+#              nice 19; not the default since session 10, deploy/README.md; no effect under
 #              RT_PRIORITY > 0). Each round then also runs a 5000-round-trip ping-pong with
 #              `--dds-event-thread low`, the floor with the same setting (column "RTT low").
 #   shm        the nodes' defaults on the shared-memory profile (plant and agents with

@@ -49,10 +49,11 @@ void add_launch_options(CLI::App& cmd, deploy::LaunchOptions& l) {
   cmd.add_option("--rt-priority", l.nodes.realtime.rt_priority,
                  "run plant and agents under SCHED_FIFO at PRIORITY (root)");
   cmd.add_option("--dds-event-thread", l.dds_event_thread,
-                 "Fast DDS's event thread in the plant and the agents: low (nice 19; no effect "
-                 "under --rt-priority), keep, or auto: low in lockstep, keep in realtime (beside "
-                 "other busy processes a realtime loop stalls behind a lowered event thread)")
-      ->check(CLI::IsMember({"auto", "low", "keep"}))
+                 "Fast DDS's event thread in the plant and the agents: keep, or low (nice 19, "
+                 "no effect under --rt-priority): a faster lockstep tick, but a node may abort "
+                 "when a peer leaves (a Fast DDS 2.9 race), and a realtime loop stalls behind "
+                 "it beside other busy processes; deploy/README.md")
+      ->check(CLI::IsMember({"keep", "low"}))
       ->capture_default_str();
   cmd.add_option(
       "--qos-file", l.nodes.qos_file,

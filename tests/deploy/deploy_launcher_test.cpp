@@ -124,26 +124,26 @@ TEST(NodeCommands, NothingSetNothingPassedButTheDomain) {
     EXPECT_FALSE(has(p, flag)) << flag;
 }
 
-// Fast DDS's event thread (dds/event_thread.hpp): lowered by default in lockstep, kept in a
-// realtime run (priority inversion beside other busy processes), or as asked; never the
-// designer's.
-TEST(NodeCommands, TheEventThreadIsLoweredInLockstepOnlyUnlessAsked) {
+// Fast DDS's event thread (dds/event_thread.hpp): kept by default in every mode (lowered, it
+// widens a Fast DDS 2.9 race that aborted an agent when the plant left: CI, session 9), lowered
+// in the agents and the plant only when asked; never the designer's.
+TEST(NodeCommands, TheEventThreadIsLoweredOnlyWhenAsked) {
   LaunchOptions o;
   o.robot = "arm.yaml";
+  for (const char* mode : {"lockstep", "realtime"}) {
+    o.mode = mode;
+    EXPECT_FALSE(lower_event_thread(o)) << mode;
+    EXPECT_FALSE(has(agent_command("/bin/a", o, 3, 1), "--dds-event-thread")) << mode;
+    EXPECT_FALSE(has(plant_command("/bin/p", o, 3, 6.0, "t.csv"), "--dds-event-thread")) << mode;
+  }
   o.mode = "lockstep";
+  o.dds_event_thread = "low";
   EXPECT_TRUE(lower_event_thread(o));
   EXPECT_EQ(value_of(agent_command("/bin/a", o, 3, 1), "--dds-event-thread"), "low");
   EXPECT_EQ(value_of(plant_command("/bin/p", o, 3, 6.0, "t.csv"), "--dds-event-thread"), "low");
   EXPECT_FALSE(has(designer_command("/bin/d", o, 3, "g"), "--dds-event-thread"));
-  o.dds_event_thread = "keep";
-  EXPECT_FALSE(has(agent_command("/bin/a", o, 3, 1), "--dds-event-thread"));
   o.mode = "realtime";
-  o.dds_event_thread = "auto";
-  EXPECT_FALSE(lower_event_thread(o));
-  EXPECT_FALSE(has(plant_command("/bin/p", o, 3, 6.0, "t.csv"), "--dds-event-thread"));
   o.nodes.realtime.rt_priority = 80;
-  EXPECT_FALSE(lower_event_thread(o));
-  o.dds_event_thread = "low";
   EXPECT_EQ(value_of(agent_command("/bin/a", o, 3, 2), "--dds-event-thread"), "low");
 }
 
@@ -164,7 +164,8 @@ TEST(LaunchOptionsValidate, NamesTheOptionAndTheValue) {
   const LaunchOptions defaults;
   EXPECT_NO_THROW(validate(defaults));
   expect_invalid([](auto& o) { o.mode = "sideways"; }, "--mode 'sideways'");
-  expect_invalid([](auto& o) { o.dds_event_thread = "lowest"; }, "--dds-event-thread 'lowest'");
+  expect_invalid([](auto& o) { o.dds_event_thread = "auto"; }, "--dds-event-thread 'auto'");
+  expect_invalid([](auto& o) { o.dds_event_thread = "lowest"; }, "must be keep or low");
   expect_invalid([](auto& o) { o.feedforward = std::nan(""); }, "--feedforward");
   expect_invalid([](auto& o) { o.setup_timeout_s = 0; }, "--setup-timeout 0");
   expect_invalid([](auto& o) { o.lockstep_timeout_ms = -5; }, "--lockstep-timeout-ms -5");

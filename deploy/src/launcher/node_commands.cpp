@@ -71,8 +71,8 @@ bool processes_once(const LaunchOptions& o, bool has_hooks) {
 void validate(const LaunchOptions& o) {
   if (o.mode != "lockstep" && o.mode != "realtime")
     throw ConfigError("--mode '" + o.mode + "' must be lockstep or realtime");
-  if (o.dds_event_thread != "auto" && o.dds_event_thread != "low" && o.dds_event_thread != "keep")
-    throw ConfigError("--dds-event-thread '" + o.dds_event_thread + "' must be auto, low or keep");
+  if (o.dds_event_thread != "low" && o.dds_event_thread != "keep")
+    throw ConfigError("--dds-event-thread '" + o.dds_event_thread + "' must be keep or low");
   if (!std::isfinite(o.feedforward)) throw ConfigError("--feedforward must be finite");
   if (o.setup_timeout_s <= 0)
     throw ConfigError("--setup-timeout " + std::to_string(o.setup_timeout_s) + " must be > 0 s");
@@ -134,10 +134,7 @@ OnFault on_fault_policy(const LaunchOptions& o) noexcept {
   return o.mode == "realtime" ? OnFault::kContinue : OnFault::kStop;
 }
 
-bool lower_event_thread(const LaunchOptions& o) noexcept {
-  if (o.dds_event_thread != "auto") return o.dds_event_thread == "low";
-  return o.mode == "lockstep";
-}
+bool lower_event_thread(const LaunchOptions& o) noexcept { return o.dds_event_thread == "low"; }
 
 node::NodeOptions agent_node_options(const LaunchOptions& o, int domain) {
   node::NodeOptions n = o.nodes;

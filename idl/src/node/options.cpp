@@ -126,7 +126,8 @@ void add_node_options(CLI::App& app, NodeOptions& o, const std::string& profile_
            "--dds-event-thread", [&o](const std::string& s) { o.dds_event_low = s == "low"; },
            "keep (the default) or low: Fast DDS's event thread (its timers) at nice 19, so that "
            "it yields the CPU to the loop's threads (a shorter lockstep tick on an otherwise "
-           "idle machine; beside other busy processes it can stall the loop; no effect under "
+           "idle machine; beside other busy processes it can stall the loop, and a peer that "
+           "leaves can make this node abort in a Fast DDS 2.9 race; no effect under "
            "--rt-priority)")
         ->check(CLI::IsMember({"keep", "low"}));
   }

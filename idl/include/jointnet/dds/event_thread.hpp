@@ -11,13 +11,24 @@
 /// thread lowered"), the 4-joint lockstep tick was about 0.75x without real-time priority on an
 /// otherwise idle machine; the timers still fire, a little later, when a core is free.
 ///
-/// Not done by default in a node, nor in a realtime run (`jointnet run` lowers it in lockstep
-/// only): the event thread holds locks the loop's threads need (Fast DDS's timer queue, a
-/// writer's or a reader's mutex), and other threads wait for its work. At nice 19 beside other
-/// CPU-bound processes it is preempted for milliseconds at a time (priority inversion): beside
-/// two CPU-bound processes a realtime run missed 1.6-1.9x the commands it missed with the thread
-/// left alone (at nice 5 as at 19), and the lockstep tick's p99 doubled at an unchanged
-/// throughput.
+/// Not done by default anywhere (a node's --dds-event-thread, `jointnet run --dds-event-thread`),
+/// for two reasons measured here:
+///  - The event thread holds locks the loop's threads need (Fast DDS's timer queue, a writer's or
+///    a reader's mutex), and other threads wait for its work. At nice 19 beside other CPU-bound
+///    processes it is preempted for milliseconds at a time (priority inversion): beside two
+///    CPU-bound processes a realtime run missed 1.6-1.9x the commands it missed with the thread
+///    left alone (at nice 5 as at 19), and the lockstep tick's p99 doubled.
+///  - It widens a race in Fast DDS 2.9 that aborts the process (Debian's build keeps its asserts)
+///    when a peer participant leaves: the lease check of that peer (a timer of the event thread,
+///    every lease period, 1 s in our profiles) may pass its timer's state change before
+///    PDP::remove_remote_participant cancels it, then take the PDP mutex after the removal has
+///    cleared the peer's proxy, and assert in PDP::check_remote_participant_liveliness that the
+///    peer's GUID is known (PDP.cpp:1140 in 2.9.1; the same code is in Fast DDS's master). A
+///    thread at nice 19 preempted between those two steps stays off the CPU for milliseconds,
+///    the whole removal fits in that gap. `jointnet run --mode lockstep` lowered it by default in
+///    session 9, and an agent aborted so at the end of a run in CI (the plant left first).
+///    Beside two CPU-bound processes, 2 lockstep runs of 36 aborted so with it lowered, none of
+///    36 with it kept (bench/RESULTS.md, bench/event_thread_abort.sh).
 ///
 /// Only a thread under SCHED_OTHER (or SCHED_BATCH) is lowered. Under a real-time policy (a
 /// node's --rt-priority) the thread is kept. Tried at SCHED_FIFO 1 beside SCHED_FIFO 50 loop

@@ -56,9 +56,10 @@ struct LaunchOptions {
   /// designer has no loop endpoints and no periodic thread). `impair` and `quiet` are ignored:
   /// the impairment is per node kind (below) and the launcher decides which node is quiet.
   node::NodeOptions nodes;
-  /// --dds-event-thread of the agents and the plant (dds/event_thread.hpp): "auto" (the
-  /// default: low in lockstep, keep in realtime), "low" or "keep".
-  std::string dds_event_thread = "auto";
+  /// --dds-event-thread of the agents and the plant (dds/event_thread.hpp): "keep" (the default)
+  /// or "low". Not lowered by default in any mode: at nice 19 the thread widens a race in Fast
+  /// DDS 2.9 that aborts a node when a peer leaves (event_thread.hpp).
+  std::string dds_event_thread = "keep";
   std::string impair_agents;  ///< --impair of every agent ("" = off; dds::parse_impairment syntax)
   std::string impair_plant;   ///< --impair of the plant ("" = off)
   std::vector<std::string> agent_args;     ///< appended to every jointnet-agent command line
@@ -100,7 +101,7 @@ void validate_fault_joints(const LaunchOptions& options, int num_joints);
 OnFault on_fault_policy(const LaunchOptions& options) noexcept;
 
 /// True if the agents' and the plant's DDS event threads are lowered (LaunchOptions::
-/// dds_event_thread with "auto" resolved).
+/// dds_event_thread is "low").
 bool lower_event_thread(const LaunchOptions& options) noexcept;
 
 /// The node options of an agent on `domain`: the shared ones with the agents' impairment.
