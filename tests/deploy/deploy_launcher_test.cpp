@@ -23,6 +23,7 @@
 #include "jointnet/deploy/launcher/launcher.hpp"
 #include "jointnet/deploy/launcher/node_commands.hpp"
 #include "jointnet/deploy/launcher/plot.hpp"
+#include "jointnet/deploy/launcher/process.hpp"
 #include "jointnet/deploy/launcher/references.hpp"
 #include "jointnet/error.hpp"
 
@@ -145,6 +146,43 @@ TEST(NodeCommands, TheEventThreadIsLoweredOnlyWhenAsked) {
   o.mode = "realtime";
   o.nodes.realtime.rt_priority = 80;
   EXPECT_EQ(value_of(agent_command("/bin/a", o, 3, 2), "--dds-event-thread"), "low");
+}
+
+// A node that aborts in Fast DDS 2.9's lease-check race (dds/event_thread.hpp) is explained under
+// its log tail, wherever in the log the assertion is; any other abort gets no such line.
+TEST(ChildProcess, AKnownFastDdsAbortIsExplainedUnderTheLogTail) {
+  const std::string assertion =
+      "jointnet-agent: ./src/cpp/rtps/builtin/discovery/participant/PDP.cpp:1140: void "
+      "eprosima::fastrtps::rtps::PDP::check_remote_participant_liveliness(eprosima::fastrtps::"
+      "rtps::ParticipantProxyData*): Assertion `GUID_t::unknown() != remote_participant->m_guid' "
+      "failed.";
+  EXPECT_THAT(known_abort_hint(assertion), HasSubstr("Fast DDS 2.9's lease-check race"));
+  EXPECT_EQ(known_abort_hint("[jointnet-agent 1] stopping on signal 15 after 8000 ticks"), "");
+  EXPECT_EQ(known_abort_hint("jointnet-agent: x.cpp:1: f(): Assertion `p' failed."), "");
+
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() / ("jointnet_abort_hint_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const auto run = [&](const std::string& name, const std::string& script) {
+    ChildProcess p(name, {"/bin/sh", "-c", script}, dir / (name + ".log"));
+    const auto status = p.wait_for(std::chrono::seconds(10));
+    EXPECT_EQ(status.value_or(-1), 134) << name;
+    return p.log_tail(3);
+  };
+  // The assertion, then more lines than the tail keeps: the hint still comes.
+  std::ofstream(dir / "assertion.txt") << assertion << "\n";
+  const std::string raced = run("raced", "ulimit -c 0; cat '" + (dir / "assertion.txt").string() +
+                                             "' >&2; for i in 1 2 3 4; do echo line $i >&2; done; "
+                                             "kill -ABRT $$");
+  EXPECT_THAT(raced, HasSubstr("line 4"));
+  EXPECT_THAT(raced, Not(HasSubstr("PDP.cpp")));
+  EXPECT_THAT(raced, HasSubstr("lease-check race"));
+  EXPECT_THAT(raced, HasSubstr("--dds-event-thread low"));
+  const std::string other = run("other", "ulimit -c 0; echo 'some other abort' >&2; kill -ABRT $$");
+  EXPECT_THAT(other, HasSubstr("some other abort"));
+  EXPECT_THAT(other, Not(HasSubstr("lease-check race")));
+  fs::remove_all(dir);
 }
 
 /// Expects validate() to refuse the default options changed by `change`, naming `message`.

@@ -128,14 +128,26 @@ bool ChildProcess::wait_for_log(const std::string& text, std::chrono::millisecon
 std::string ChildProcess::log_tail(int max_lines) const {
   std::ifstream in(log_);
   std::deque<std::string> lines;
-  std::string line;
+  std::string line, hint;
   while (std::getline(in, line)) {
+    if (hint.empty()) hint = known_abort_hint(line);
     lines.push_back(line);
     if (static_cast<int>(lines.size()) > max_lines) lines.pop_front();
   }
   std::string out;
   for (const auto& l : lines) out += "    " + l + "\n";
+  if (!hint.empty()) out += "  " + hint + "\n";
   return out;
+}
+
+std::string known_abort_hint(const std::string& line) {
+  if (line.find("check_remote_participant_liveliness") != std::string::npos &&
+      line.find("Assertion") != std::string::npos)
+    return "That is Fast DDS 2.9's lease-check race (an assertion in its discovery code when a "
+           "peer leaves), not jointnet's; a node whose event thread is lowered "
+           "(--dds-event-thread low) hits it far more often. See deploy/README.md, \"Fast DDS's "
+           "event thread\".";
+  return {};
 }
 
 std::filesystem::path find_executable(const std::string& name) {

@@ -39,7 +39,8 @@ class ChildProcess {
   int stop(std::chrono::milliseconds grace = std::chrono::milliseconds(3000));
   /// Sends `sig` to its process group (if still running).
   void signal(int sig);
-  /// The last `max_lines` lines of the log.
+  /// The last `max_lines` lines of the log, indented, and under them the explanation of a known
+  /// abort anywhere in the log (known_abort_hint), if there is one.
   std::string log_tail(int max_lines = 15) const;
   /// The whole log (stderr) as written so far.
   std::string log() const;
@@ -54,6 +55,12 @@ class ChildProcess {
   std::filesystem::path stdout_;
   std::optional<int> status_;
 };
+
+/// What a line of a node's log means when it is a known abort outside jointnet's code: one
+/// sentence, or "" for any other line. Known: Fast DDS 2.9's lease-check race, the assertion in
+/// PDP::check_remote_participant_liveliness (status 134 when a peer leaves; deploy/README.md,
+/// "Fast DDS's event thread").
+std::string known_abort_hint(const std::string& line);
 
 /// Finds a jointnet executable (e.g. "jointnet-agent"): next to the running program, in the
 /// build tree's component folders (../agents, ../plant, ../designer, ../deploy), ../bin, or on
