@@ -27,8 +27,8 @@
 ///    thread at nice 19 preempted between those two steps stays off the CPU for milliseconds,
 ///    the whole removal fits in that gap. `jointnet run --mode lockstep` lowered it by default in
 ///    session 9, and an agent aborted so at the end of a run in CI (the plant left first).
-///    Beside two CPU-bound processes, 2 lockstep runs of 36 aborted so with it lowered, none of
-///    36 with it kept (bench/RESULTS.md, bench/event_thread_abort.sh).
+///    Beside two CPU-bound processes, 2 lockstep runs of 60 aborted so with it lowered, none of
+///    60 with it kept (bench/RESULTS.md, bench/event_thread_abort.sh).
 ///
 /// Only a thread under SCHED_OTHER (or SCHED_BATCH) is lowered. Under a real-time policy (a
 /// node's --rt-priority) the thread is kept. Tried at SCHED_FIFO 1 beside SCHED_FIFO 50 loop
