@@ -57,20 +57,24 @@ def main() -> int:
     # the script's time, which is part of a run's end-to-end time (issue 14).
     pid = os.fork() if len(wanted) > 1 and (os.cpu_count() or 1) > 1 else -1
     mine = wanted if pid < 0 else [w for i, w in enumerate(wanted) if (i % 2 == 0) == (pid > 0)]
+    # One figure per drawing process, redrawn for every plot: its axes, ticks and lines are made
+    # once (a new figure per plot spent half of its drawing time making them, issue 14). What one
+    # plot adds (markers, legend) is removed again after it is saved.
+    figure = None
+    deg = 180.0 / np.pi
     for phase, joint, kind, fig_stats in mine:
         sel = phases == phase
         if not sel.any():
             continue
         t = data[sel, c["t"]]
         t = t - t[0]
-        deg = 180.0 / np.pi
-        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True,
-                                       gridspec_kw={"height_ratios": [2, 1]})
-        ax1.plot(t, data[sel, c[f"r{joint}"]] * deg, "k--", lw=1, label="reference")
-        ax1.plot(t, data[sel, c[f"q{joint}"]] * deg, "b", lw=1.4, label="link position")
-        ax1.plot(t, data[sel, c[f"th{joint}"]] * deg, "g:", lw=1, label="motor position")
-        ax1.set_ylabel("angle (deg)")
-        ax1.grid(True, alpha=0.4)
+        if figure is None:
+            figure = RunFigure()
+        fig, ax1, ax2 = figure.fresh()
+        figure.reference.set_data(t, data[sel, c[f"r{joint}"]] * deg)
+        figure.link.set_data(t, data[sel, c[f"q{joint}"]] * deg)
+        figure.motor.set_data(t, data[sel, c[f"th{joint}"]] * deg)
+        figure.voltage.set_data(t, data[sel, c[f"u{joint}"]])
         ax1.legend(loc="best", fontsize=8)
         if kind == "step":
             title = (f"joint {joint}: step response — overshoot {fig_stats['overshoot_pct'] or 0:.1f}%, "
@@ -80,10 +84,9 @@ def main() -> int:
                      f"phase {fig_stats['phase_deg']:.1f}°")
         if fig_stats.get("faulted"):
             title += " — FAULTED (its agent ended; not judged)"
-        ax1.set_title(title, fontsize=10)
+        ax1.set_title(title, fontsize=10, y=1.0)  # y given: no automatic placement (its cost)
         if kind == "sine":
             mark_phase_lag(ax1, t, data[sel, c[f"r{joint}"]] * deg, fig_stats)
-        ax2.plot(t, data[sel, c[f"u{joint}"]], "r", lw=1)
         if swap_t is not None:
             for ax in (ax1, ax2):
                 ax.axvline(swap_t, color="m", lw=1, ls="-.", label=swap_label if ax is ax1 else None)
@@ -98,16 +101,11 @@ def main() -> int:
                 for ax in (ax1, ax2):
                     ax.axvline(f[key] * period, color=color, lw=1, ls="--", label=label if ax is ax1 else None)
             ax1.legend(loc="best", fontsize=8)
-        ax2.set_ylabel("voltage (V)")
-        ax2.set_xlabel("time (s)")
-        ax2.grid(True, alpha=0.4)
+        for ax in (ax1, ax2):
+            ax.relim()
+            ax.autoscale_view()
         fig.suptitle(f"jointnet {summary['experiment']} ({summary['mode']}), phase {phase}", fontsize=9)
-        # Fixed margins instead of tight_layout(), which laid every figure out twice (a third of
-        # the script's time, part of a run's end to end, issue 14); tight_layout chose left
-        # 0.089-0.111 and hspace 0.097-0.12 for the paper's plots.
-        fig.subplots_adjust(left=0.12, right=0.979, top=0.887, bottom=0.106, hspace=0.13)
         fig.savefig(os.path.join(run, f"{phase}_j{joint}.png"), dpi=85)
-        plt.close(fig)
     if pid == 0:
         os._exit(0)
     if pid > 0 and os.waitpid(pid, 0)[1] != 0:
@@ -119,6 +117,38 @@ def main() -> int:
     print(f"wrote {written} plots into {run}")
     return 0
 
+
+
+class RunFigure:
+    """The figure of one phase's joint: angles over time above, the voltage under them. fresh()
+    readies it for the next plot: it removes what the last one added to the four lines."""
+
+    def __init__(self):
+        self.fig, (self.ax1, self.ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True,
+                                                      gridspec_kw={"height_ratios": [2, 1]})
+        self.reference, = self.ax1.plot([], [], "k--", lw=1, label="reference")
+        self.link, = self.ax1.plot([], [], "b", lw=1.4, label="link position")
+        self.motor, = self.ax1.plot([], [], "g:", lw=1, label="motor position")
+        self.voltage, = self.ax2.plot([], [], "r", lw=1)
+        self.ax1.set_ylabel("angle (deg)")
+        self.ax1.grid(True, alpha=0.4)
+        self.ax2.set_ylabel("voltage (V)")
+        self.ax2.set_xlabel("time (s)")
+        self.ax2.grid(True, alpha=0.4)
+        # Fixed margins instead of tight_layout(), which laid every figure out twice (a third of
+        # the script's time, part of a run's end to end, issue 14); tight_layout chose left
+        # 0.089-0.111 and hspace 0.097-0.12 for the paper's plots.
+        self.fig.subplots_adjust(left=0.12, right=0.979, top=0.887, bottom=0.106, hspace=0.13)
+        self.keep = {id(a) for a in (self.reference, self.link, self.motor, self.voltage)}
+
+    def fresh(self):
+        for ax in (self.ax1, self.ax2):
+            if ax.get_legend() is not None:
+                ax.get_legend().remove()
+            for artist in list(ax.lines) + list(ax.texts) + list(ax.patches) + list(ax.collections):
+                if id(artist) not in self.keep:
+                    artist.remove()
+        return self.fig, self.ax1, self.ax2
 
 def wait_for_file(path):
     """Waits until `path` exists: True; False if the process that started us has gone."""
