@@ -3,8 +3,9 @@
 # often a node aborts when peers leave, with its event thread kept and lowered. For each way of
 # WAYS (default "keep low"), for SECONDS: VICTIMS jointnet-agent processes (joints 1..VICTIMS,
 # `--dds-event-thread WAY`, no plant: they only wait) stay up beside HOGS CPU-bound shell loops,
-# while CHURN jointnet-pingpong --role both processes (two participants each) start, run 1-3 s
-# and leave, one after the other in each of CHURN slots. A victim that ends is counted (with the
+# while CHURN jointnet-pingpong --role both processes (two participants each) start, run 3000-8000
+# round trips and leave, one after the other in each of CHURN slots (about 4 s each beside 2 hogs,
+# longer than the 1 s lease period; without hogs they are far shorter and prove little). A victim that ends is counted (with the
 # PDP.cpp assertion in its log, or otherwise) and started again.
 #   bench/event_thread_churn.sh BUILD_DIR DOMAIN [SECONDS] [VICTIMS] [CHURN] [HOGS] [OUT_DIR]
 # Uses domain DOMAIN only. Prints one line per way: departures, victim aborts with the assertion.
@@ -42,7 +43,7 @@ for w in $ways; do
     (
       n=0
       while [[ $SECONDS -lt $end ]]; do
-        # 3000-8000 round trips (1-3 s here beside the hogs): longer than the 1 s lease period, so
+        # 3000-8000 round trips (about 4 s beside 2 hogs): longer than the 1 s lease period, so
         # that each victim's lease check of the churner has run at least once before it leaves.
         "$build/deploy/jointnet-pingpong" --role both --domain "$domain" \
           --count $((3000 + RANDOM % 5000)) --warmup 100 --quiet >/dev/null 2>&1 || true
@@ -52,16 +53,12 @@ for w in $ways; do
     ) &
     churners+=($!)
   done
-  aborted=0; other=0
+  other=0  # victims that ended without the assertion (those with it are counted from the logs)
   while [[ $SECONDS -lt $end ]]; do
     for j in "${!vpid[@]}"; do
       if ! kill -0 "${vpid[$j]}" 2>/dev/null; then
         wait "${vpid[$j]}" || true
-        if grep -q "check_remote_participant_liveliness" "${vlog[$j]}"; then
-          aborted=$((aborted + 1))
-        else
-          other=$((other + 1))
-        fi
+        grep -q "check_remote_participant_liveliness" "${vlog[$j]}" || other=$((other + 1))
         start_victim "$j"
       fi
     done

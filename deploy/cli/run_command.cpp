@@ -48,13 +48,13 @@ void add_launch_options(CLI::App& cmd, deploy::LaunchOptions& l) {
       "when another run on this host uses it)");
   cmd.add_option("--rt-priority", l.nodes.realtime.rt_priority,
                  "run plant and agents under SCHED_FIFO at PRIORITY (root)");
-  cmd.add_option("--dds-event-thread", l.dds_event_thread,
-                 "Fast DDS's event thread in the plant and the agents: keep, or low (nice 19, "
-                 "no effect under --rt-priority): a faster lockstep tick, but a node may abort "
-                 "when a peer leaves (a Fast DDS 2.9 race), and a realtime loop stalls behind "
-                 "it beside other busy processes; deploy/README.md")
-      ->check(CLI::IsMember({"keep", "low"}))
-      ->capture_default_str();
+  cmd.add_option_function<std::string>(
+         "--dds-event-thread", [&l](const std::string& s) { l.nodes.dds_event_low = s == "low"; },
+         "Fast DDS's event thread in the plant and the agents: keep (the default), or low (nice "
+         "19, no effect under --rt-priority): a faster lockstep tick, but a node may abort when "
+         "a peer leaves (a Fast DDS 2.9 race), and a realtime loop stalls behind it beside other "
+         "busy processes; deploy/README.md")
+      ->check(CLI::IsMember({"keep", "low"}));
   cmd.add_option(
       "--qos-file", l.nodes.qos_file,
       "QoS profile XML for every process (default: share/jointnet/qos/jointnet_qos.xml)");

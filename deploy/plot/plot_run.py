@@ -58,8 +58,8 @@ def main() -> int:
     pid = os.fork() if len(wanted) > 1 and (os.cpu_count() or 1) > 1 else -1
     mine = wanted if pid < 0 else [w for i, w in enumerate(wanted) if (i % 2 == 0) == (pid > 0)]
     # One figure per drawing process, redrawn for every plot: its axes, ticks and lines are made
-    # once (a new figure per plot spent half of its drawing time making them, issue 14). What one
-    # plot adds (markers, legend) is removed again after it is saved.
+    # once (a new figure per plot: the paper run's 8 plots took 1.15 s in one process's profile,
+    # 0.81 s so; issue 14). What one plot adds (markers, legend) is removed after it is saved.
     figure = None
     deg = 180.0 / np.pi
     for phase, joint, kind, fig_stats in mine:
@@ -118,7 +118,6 @@ def main() -> int:
     return 0
 
 
-
 class RunFigure:
     """The figure of one phase's joint: angles over time above, the voltage under them. fresh()
     readies it for the next plot: it removes what the last one added to the four lines."""
@@ -149,6 +148,7 @@ class RunFigure:
                 if id(artist) not in self.keep:
                     artist.remove()
         return self.fig, self.ax1, self.ax2
+
 
 def wait_for_file(path):
     """Waits until `path` exists: True; False if the process that started us has gone."""

@@ -133,13 +133,11 @@ TEST(NodeCommands, TheEventThreadIsLoweredOnlyWhenAsked) {
   o.robot = "arm.yaml";
   for (const char* mode : {"lockstep", "realtime"}) {
     o.mode = mode;
-    EXPECT_FALSE(lower_event_thread(o)) << mode;
     EXPECT_FALSE(has(agent_command("/bin/a", o, 3, 1), "--dds-event-thread")) << mode;
     EXPECT_FALSE(has(plant_command("/bin/p", o, 3, 6.0, "t.csv"), "--dds-event-thread")) << mode;
   }
   o.mode = "lockstep";
-  o.dds_event_thread = "low";
-  EXPECT_TRUE(lower_event_thread(o));
+  o.nodes.dds_event_low = true;  // jointnet run --dds-event-thread low
   EXPECT_EQ(value_of(agent_command("/bin/a", o, 3, 1), "--dds-event-thread"), "low");
   EXPECT_EQ(value_of(plant_command("/bin/p", o, 3, 6.0, "t.csv"), "--dds-event-thread"), "low");
   EXPECT_FALSE(has(designer_command("/bin/d", o, 3, "g"), "--dds-event-thread"));
@@ -202,8 +200,6 @@ TEST(LaunchOptionsValidate, NamesTheOptionAndTheValue) {
   const LaunchOptions defaults;
   EXPECT_NO_THROW(validate(defaults));
   expect_invalid([](auto& o) { o.mode = "sideways"; }, "--mode 'sideways'");
-  expect_invalid([](auto& o) { o.dds_event_thread = "auto"; }, "--dds-event-thread 'auto'");
-  expect_invalid([](auto& o) { o.dds_event_thread = "lowest"; }, "must be keep or low");
   expect_invalid([](auto& o) { o.feedforward = std::nan(""); }, "--feedforward");
   expect_invalid([](auto& o) { o.setup_timeout_s = 0; }, "--setup-timeout 0");
   expect_invalid([](auto& o) { o.lockstep_timeout_ms = -5; }, "--lockstep-timeout-ms -5");

@@ -391,6 +391,10 @@ TEST(JointnetRun, BadInputGetsAClearError) {
   r = run("run --integrator rk45 --domain 194 --out " + (out / "o").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("--integrator 'rk45' must be cvode or arkode-erk"));
+  // session 9's `auto` is gone (it lowered the event thread in lockstep: a Fast DDS 2.9 race)
+  r = run("run --dds-event-thread auto --domain 194 --out " + (out / "o").string());
+  EXPECT_EQ(r.exit_code, 64);
+  EXPECT_THAT(r.output, HasSubstr("--dds-event-thread: auto not in {keep,low}"));
   r = run("run --gains /nonexistent/gains.yaml --domain 194 --out " + (out / "o").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("/nonexistent/gains.yaml"));

@@ -71,8 +71,6 @@ bool processes_once(const LaunchOptions& o, bool has_hooks) {
 void validate(const LaunchOptions& o) {
   if (o.mode != "lockstep" && o.mode != "realtime")
     throw ConfigError("--mode '" + o.mode + "' must be lockstep or realtime");
-  if (o.dds_event_thread != "low" && o.dds_event_thread != "keep")
-    throw ConfigError("--dds-event-thread '" + o.dds_event_thread + "' must be keep or low");
   if (!std::isfinite(o.feedforward)) throw ConfigError("--feedforward must be finite");
   if (o.setup_timeout_s <= 0)
     throw ConfigError("--setup-timeout " + std::to_string(o.setup_timeout_s) + " must be > 0 s");
@@ -134,12 +132,9 @@ OnFault on_fault_policy(const LaunchOptions& o) noexcept {
   return o.mode == "realtime" ? OnFault::kContinue : OnFault::kStop;
 }
 
-bool lower_event_thread(const LaunchOptions& o) noexcept { return o.dds_event_thread == "low"; }
-
 node::NodeOptions agent_node_options(const LaunchOptions& o, int domain) {
   node::NodeOptions n = o.nodes;
   n.domain = domain;
-  n.dds_event_low = lower_event_thread(o);
   n.impair = o.impair_agents;
   n.quiet = false;
   return n;
@@ -148,7 +143,6 @@ node::NodeOptions agent_node_options(const LaunchOptions& o, int domain) {
 node::NodeOptions plant_node_options(const LaunchOptions& o, int domain) {
   node::NodeOptions n = o.nodes;
   n.domain = domain;
-  n.dds_event_low = lower_event_thread(o);
   n.impair = o.impair_plant;
   n.quiet = true;  // its summary goes to stdout (phases/<tag>.plant.json), warnings to the log
   return n;

@@ -52,14 +52,12 @@ struct LaunchOptions {
   std::string processes = "auto";
   /// The options every node shares, passed with NodeOptions::to_args(): `domain` (nullopt: the
   /// launcher picks one, see pick_domain), `qos_file` and `profile` (every node and the
-  /// launcher's own participant), `qos_variant` and `realtime` (the agents and the plant: the
-  /// designer has no loop endpoints and no periodic thread). `impair` and `quiet` are ignored:
+  /// launcher's own participant), `qos_variant`, `realtime` and `dds_event_low` (the agents and
+  /// the plant: the designer has no loop endpoints and no periodic thread; `dds_event_low` is
+  /// --dds-event-thread, false = keep by default in every mode, dds/event_thread.hpp says why).
+  /// `impair` and `quiet` are ignored:
   /// the impairment is per node kind (below) and the launcher decides which node is quiet.
   node::NodeOptions nodes;
-  /// --dds-event-thread of the agents and the plant (dds/event_thread.hpp): "keep" (the default)
-  /// or "low". Not lowered by default in any mode: at nice 19 the thread widens a race in Fast
-  /// DDS 2.9 that aborts a node when a peer leaves (event_thread.hpp).
-  std::string dds_event_thread = "keep";
   std::string impair_agents;  ///< --impair of every agent ("" = off; dds::parse_impairment syntax)
   std::string impair_plant;   ///< --impair of the plant ("" = off)
   std::vector<std::string> agent_args;     ///< appended to every jointnet-agent command line
@@ -99,10 +97,6 @@ bool processes_once(const LaunchOptions& options, bool has_hooks);
 void validate_fault_joints(const LaunchOptions& options, int num_joints);
 /// on_fault with kDefault resolved for options.mode.
 OnFault on_fault_policy(const LaunchOptions& options) noexcept;
-
-/// True if the agents' and the plant's DDS event threads are lowered (LaunchOptions::
-/// dds_event_thread is "low").
-bool lower_event_thread(const LaunchOptions& options) noexcept;
 
 /// The node options of an agent on `domain`: the shared ones with the agents' impairment.
 node::NodeOptions agent_node_options(const LaunchOptions& options, int domain);
