@@ -21,6 +21,7 @@ add_library(jointnet_dds STATIC
   src/dds/participant.cpp
   src/dds/samples.cpp
   src/dds/security.cpp
+  src/dds/teardown.cpp
   src/dds/security_init.cpp
   src/dds/shm_cleanup.cpp
 )

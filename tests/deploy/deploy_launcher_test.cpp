@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -148,6 +149,31 @@ TEST(NodeCommands, TheEventThreadIsLoweredOnlyWhenAsked) {
 
 // A node that aborts in Fast DDS 2.9's lease-check race (dds/event_thread.hpp) is explained under
 // its log tail, wherever in the log the assertion is; any other abort gets no such line.
+// How the launcher reads a node's status at stop: a node whose DDS teardown hung ends itself
+// with status 10 (jointnet/dds/teardown.hpp), which is warned of, not counted as a failure. A
+// real child that exits 10 on SIGTERM, as a hung node's watchdog makes it, is read so.
+TEST(ChildProcess, ATeardownThatHungIsToldApartFromACleanStopAndAFailure) {
+  using jointnet::deploy::stop_verdict;
+  using jointnet::deploy::StopVerdict;
+  EXPECT_EQ(stop_verdict(0), StopVerdict::kClean);
+  EXPECT_EQ(stop_verdict(130), StopVerdict::kClean);
+  EXPECT_EQ(stop_verdict(128 + SIGTERM), StopVerdict::kClean);
+  EXPECT_EQ(stop_verdict(jointnet::to_int(jointnet::ExitCode::kTeardownHung)),
+            StopVerdict::kTeardownHung);
+  for (int failed : {1, 6, 9, 134, 128 + SIGKILL, -1})
+    EXPECT_EQ(stop_verdict(failed), StopVerdict::kFailed) << failed;
+
+  const auto log = std::filesystem::temp_directory_path() /
+                   ("jointnet_teardown_hung_" + std::to_string(getpid()) + ".log");
+  ChildProcess p("hung", {"/bin/sh", "-c", "trap 'exit 10' TERM; while :; do sleep 0.05; done"},
+                 log);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the trap is set
+  const int status = p.stop(std::chrono::milliseconds(3000));
+  EXPECT_EQ(status, 10);
+  EXPECT_EQ(stop_verdict(status), StopVerdict::kTeardownHung);
+  std::filesystem::remove(log);
+}
+
 TEST(ChildProcess, AKnownFastDdsAbortIsExplainedUnderTheLogTail) {
   const std::string assertion =
       "jointnet-agent: ./src/cpp/rtps/builtin/discovery/participant/PDP.cpp:1140: void "

@@ -6,3 +6,5 @@ jointnet_unit_test(NAME node_test SOURCES ${_d}/node_test.cpp LIBS jointnet::nod
 jointnet_unit_test(NAME security_test SOURCES ${_d}/security_test.cpp LIBS jointnet::dds)
 # DDS domains 60-61: the dead shared-memory port guard (issue 12).
 jointnet_unit_test(NAME shm_guard_test SOURCES ${_d}/shm_guard_test.cpp LIBS jointnet::dds)
+# DDS domain 91: the teardown watchdog (Fast DDS 2.9's teardown deadlock).
+jointnet_unit_test(NAME teardown_test SOURCES ${_d}/teardown_test.cpp LIBS jointnet::dds)

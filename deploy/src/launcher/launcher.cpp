@@ -30,7 +30,15 @@ double seconds_since(Clock::time_point t0) {
 }
 
 /// A node's exit status after the launcher stopped it: 0, or SIGINT/SIGTERM (its clean stop).
-bool clean_stop(int status) { return status == 0 || status == 130 || status == 128 + SIGTERM; }
+bool clean_stop(int status) { return stop_verdict(status) == StopVerdict::kClean; }
+bool teardown_hung(int status) { return stop_verdict(status) == StopVerdict::kTeardownHung; }
+
+void warn_teardown_hung(const Progress& progress, const std::string& name) {
+  progress.warn(name +
+                " ended with status 10: its work was done, but deleting its DDS entities "
+                "hung (most likely Fast DDS 2.9's teardown deadlock, eProsima/Fast-DDS#6502; "
+                "deploy/README.md, \"Exit codes\"); nothing the run collected is lost");
+}
 
 nlohmann::json read_json_or_empty(const fs::path& path) {
   std::ifstream in(path);
@@ -63,6 +71,10 @@ int stop_and_count_failures(const std::vector<std::unique_ptr<ChildProcess>>& no
   int failures = 0;
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     if (clean_stop(status[i]) || (i < ended.size() && ended[i])) continue;
+    if (teardown_hung(status[i])) {
+      warn_teardown_hung(progress, nodes[i]->name());
+      continue;
+    }
     progress.warn(nodes[i]->name() + " ended with status " + std::to_string(status[i]) +
                   "; its log:\n" + nodes[i]->log_tail());
     ++failures;
@@ -214,7 +226,8 @@ class Launcher::Phase {
     PhaseRun r;
     r.process_failures = stop_and_count_failures(nodes_, grace(), l_.progress_, ended_);
     l_.conductor_->wait_quietly(agent_stopped, 2000ms);  // their last status, typed
-    if (plant_status != 0)
+    if (teardown_hung(plant_status)) warn_teardown_hung(l_.progress_, plant_->name());
+    if (plant_status != 0 && !teardown_hung(plant_status))
       throw Error(ExitCode::kError, "the plant failed in phase " + spec_.name + " (exit " +
                                         std::to_string(plant_status) + "); its log:\n" +
                                         plant_->log_tail());
@@ -511,7 +524,8 @@ class Launcher::Persistent {
     plant_->signal(SIGTERM);  // the plant and the other nodes shut down in parallel
     const int failures = stop_and_count_failures(nodes_, grace(), l_.progress_);
     const int plant_status = plant_->stop(grace());
-    if (plant_status != 0)
+    if (teardown_hung(plant_status)) warn_teardown_hung(l_.progress_, plant_->name());
+    if (plant_status != 0 && !teardown_hung(plant_status))
       throw Error(ExitCode::kError, "the plant ended with status " + std::to_string(plant_status) +
                                         "; its log:\n" + plant_->log_tail());
     l_.conductor_->wait_quietly(agent_stopped, 2000ms);  // their last status, typed

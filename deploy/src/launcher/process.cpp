@@ -150,6 +150,12 @@ std::string known_abort_hint(const std::string& line) {
   return {};
 }
 
+StopVerdict stop_verdict(int status) noexcept {
+  if (status == 0 || status == 130 || status == 128 + SIGTERM) return StopVerdict::kClean;
+  if (status == to_int(ExitCode::kTeardownHung)) return StopVerdict::kTeardownHung;
+  return StopVerdict::kFailed;
+}
+
 std::filesystem::path find_executable(const std::string& name) {
   std::vector<std::filesystem::path> tried;
   std::error_code ec;

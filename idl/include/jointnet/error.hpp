@@ -24,6 +24,7 @@ enum class ExitCode : int {
   kNotDiscovered = 7,    ///< the peers a node needs were not matched / did not answer in time
   kLockstepTimeout = 8,  ///< lockstep: the n commands of a tick did not all arrive in time
   kSolverFailed = 9,     ///< CVODE or CSDP failed (the log names the library's own code)
+  kTeardownHung = 10,    ///< the work was done, but deleting a DDS entity hung (dds/teardown.hpp)
   kUsage = 64,           ///< bad command line (unknown flag, bad option value)
   kInterrupted = 130,    ///< SIGINT/SIGTERM before the work was done
 };
@@ -54,6 +55,8 @@ constexpr const char* to_string(ExitCode code) noexcept {
       return "lockstep timeout";
     case ExitCode::kSolverFailed:
       return "solver failed";
+    case ExitCode::kTeardownHung:
+      return "DDS teardown hung";
     case ExitCode::kUsage:
       return "usage";
     case ExitCode::kInterrupted:

@@ -286,6 +286,7 @@ Participant::Participant(const ParticipantOptions& options)
 
 Participant::~Participant() {
   if (participant_ == nullptr) return;
+  TeardownGuard guard;
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }

@@ -39,6 +39,7 @@
 #include "jointnet/dds/event_thread.hpp"
 #include "jointnet/dds/impairment.hpp"
 #include "jointnet/dds/security.hpp"
+#include "jointnet/dds/teardown.hpp"
 #include "jointnet/dds/topics.hpp"
 #include "jointnet/error.hpp"
 
@@ -314,7 +315,10 @@ class Writer {
     if (writer_ == nullptr)
       detail::throw_entity_error("data writer", topic_name, chosen, participant);
   }
-  ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
+  ~Writer() {
+    TeardownGuard guard;
+    participant_.publisher()->delete_datawriter(writer_);
+  }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
@@ -447,7 +451,10 @@ class Reader {
     if (reader_ == nullptr)
       detail::throw_entity_error("data reader", topic_name, chosen, participant);
   }
-  ~Reader() { participant_.subscriber()->delete_datareader(reader_); }
+  ~Reader() {
+    TeardownGuard guard;
+    participant_.subscriber()->delete_datareader(reader_);
+  }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
 

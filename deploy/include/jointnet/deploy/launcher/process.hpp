@@ -62,6 +62,16 @@ class ChildProcess {
 /// "Fast DDS's event thread").
 std::string known_abort_hint(const std::string& line);
 
+/// How the launcher reads a node's exit status once it asked the node to stop.
+enum class StopVerdict {
+  kClean,         ///< 0, 130 or 128 + SIGTERM: stopped as asked
+  kTeardownHung,  ///< ExitCode::kTeardownHung: the work was done; deleting its DDS entities hung
+                  ///< and the node's own watchdog ended it (jointnet/dds/teardown.hpp). Warned
+                  ///< of, not a failure.
+  kFailed,        ///< anything else (a crash, SIGKILL after the grace, an error code)
+};
+StopVerdict stop_verdict(int status) noexcept;
+
 /// Finds a jointnet executable (e.g. "jointnet-agent"): next to the running program, in the
 /// build tree's component folders (../agents, ../plant, ../designer, ../deploy), ../bin, or on
 /// PATH.
