@@ -4,7 +4,8 @@
 #  - the design (`jointnet design`: the paper's LMI up to 8 joints, structured-H2 above, where the
 #    LMI is infeasible), its wall time, and its gains file;
 #  - lockstep, SHORT_S and 3 × SHORT_S seconds: the tick p50, the CPU per tick of every process
-#    (long minus short), the plant's CVODE time per sample (physics_per_tick_us p50);
+#    (long minus short) and of the plant and the agents apart (run_local.sh's CPU_OUT), the
+#    plant's CVODE time per sample (physics_per_tick_us p50);
 #  - realtime at 1 kHz for REALTIME_S seconds: missed commands (% of ticks × joints), loop p99.
 # Once per sweep, the ping-pong floor (RTT p50 and CPU per round trip). The goal line is
 # n / cores × RTT. Prints a Markdown table and writes OUT_DIR/scaling.png and scaling.json.
@@ -33,7 +34,8 @@ for n in $ns; do
   robot=$(ls "${TMPDIR:-/tmp}/jointnet-chains-$(id -u)/chain_$n.yaml")
   for part in short long; do
     s=$short; [[ $part == long ]] && s=$((3 * short))
-    ROBOT=$robot JOINTS=$n GAINS=$out/gains$n.yaml /usr/bin/time -f "%U %S" -o "$out/lock$n.$part.cpu" \
+    CPU_OUT=$out/lock$n.$part.roles ROBOT=$robot JOINTS=$n GAINS=$out/gains$n.yaml \
+      /usr/bin/time -f "%U %S" -o "$out/lock$n.$part.cpu" \
       "$here/deploy/tools/run_local.sh" "$build" lockstep "$s" $((domain + 1)) "$prio" \
       --lockstep-timeout-ms 20000 --discovery-timeout-ms 60000 >"$out/lock$n.$part.json" 2>"$out/lock$n.$part.err"
   done

@@ -24,6 +24,18 @@ def cpu(path):
     return float(user) + float(sys_)
 
 
+def roles(path):
+    """run_local.sh's CPU_OUT: CPU seconds per role (plant, agent1..n, designer), or None."""
+    try:
+        r = {}
+        for line in open(path):
+            role, user, sys_ = line.split()
+            r[role] = float(user) + float(sys_)
+        return r
+    except (OSError, ValueError):
+        return None
+
+
 def main():
     out, cores, ns = sys.argv[1], int(sys.argv[2]), [int(n) for n in sys.argv[3:]]
     pp = json.load(open(f"{out}/pingpong5000.json"))
@@ -39,6 +51,12 @@ def main():
             r["tick_us"] = long_["tick_wall_us"]["p50"]
             r["cpu_per_tick_us"] = ((cpu(f"{out}/lock{n}.long.cpu") - cpu(f"{out}/lock{n}.short.cpu"))
                                     / (long_["ticks"] - short["ticks"]) * 1e6)
+            rs, rl = roles(f"{out}/lock{n}.short.roles"), roles(f"{out}/lock{n}.long.roles")
+            if rs and rl:
+                per = {k: (rl[k] - rs[k]) / (long_["ticks"] - short["ticks"]) * 1e6 for k in rl}
+                r["plant_cpu_per_tick_us"] = per["plant"]
+                r["agent_cpu_per_tick_us"] = sum(v for k, v in per.items()
+                                                 if k.startswith("agent")) / n
             r["physics_us"] = long_["physics_per_tick_us"]["p50"]
             r["publish_us"] = long_["measure_publish_per_tick_us"]["p50"]
         rt = last_json(f"{out}/rt{n}.json")
@@ -57,15 +75,18 @@ def main():
           f"(both processes), {cores} cores.")
     print()
     print("| n | design ms | lockstep tick p50 µs | goal n/cores × RTT µs | tick / goal | tick / n µs "
-          "| CPU per tick µs | CPU per tick / n µs | CPU floor (CPU / cores) µs | plant CVODE µs "
+          "| CPU per tick µs | CPU per tick / n µs | CPU floor (CPU / cores) µs | plant CPU per tick "
+          "µs | plant CPU per tick / n µs | agent CPU per tick µs (mean) | plant CVODE µs "
           "/ sample | plant publish µs / tick | realtime missed % | realtime loop p99 µs |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         tick, c = r.get("tick_us"), r.get("cpu_per_tick_us")
         print(f"| {r['n']} | {r['design_s'] * 1e3:.0f} | {f(tick)} | {r['goal_us']:.1f} "
               f"| {f(tick / r['goal_us'] if tick else None, '{:.2f}')} "
               f"| {f(tick / r['n'] if tick else None)} | {f(c)} | {f(c / r['n'] if c else None)} "
-              f"| {f(c / cores if c else None)} | {f(r.get('physics_us'))} | {f(r.get('publish_us'))} "
+              f"| {f(c / cores if c else None)} | {f(r.get('plant_cpu_per_tick_us'))} "
+              f"| {f(r['plant_cpu_per_tick_us'] / r['n'] if 'plant_cpu_per_tick_us' in r else None)} "
+              f"| {f(r.get('agent_cpu_per_tick_us'))} | {f(r.get('physics_us'))} | {f(r.get('publish_us'))} "
               f"| {f(r.get('missed_pct'), '{:.3f}')} | {f(r.get('loop_p99_us'), '{:.0f}')} |")
     json.dump({"rtt_us": rtt, "cpu_per_rtt_us": cpu_rtt, "cores": cores, "rows": rows},
               open(f"{out}/scaling.json", "w"), indent=2)
@@ -100,6 +121,11 @@ def main():
     ax[0].legend(fontsize=8)
     ax[1].plot(x, [r["tick_us"] / r["n"] for r in ok], "o-", label="tick / n")
     ax[1].plot(x, [r["cpu_per_tick_us"] / r["n"] for r in ok], "s-", label="CPU per tick / n")
+    split = [r for r in ok if "plant_cpu_per_tick_us" in r]
+    ax[1].plot([r["n"] for r in split], [r["plant_cpu_per_tick_us"] / r["n"] for r in split], "v-",
+               label="plant CPU per tick / n")
+    ax[1].plot([r["n"] for r in split], [r["agent_cpu_per_tick_us"] for r in split], "d-",
+               label="agent CPU per tick (mean)")
     ax[1].plot(x, [r["physics_us"] for r in ok], "^-", label="plant CVODE per sample")
     ax[1].set_xlabel("agents n")
     ax[1].set_ylabel("µs")
