@@ -67,7 +67,10 @@ swap() {  # swap WAY ARGS...: one one-shot swap, its swap_result line appended t
   local way=$1; shift
   "$j" swap --robot "$robot" --domain "$domain" --quiet "$@" >>"$out/$way.txt" 2>>"$out/$way.err" || \
     echo "swap failed (exit $?): $*" >>"$out/$way.err"
-  sleep 0.5
+  # 0.5-0.6 s, drawn: a fixed pause locks each way's start to one phase of the designer's
+  # periodic announcement (every 50 ms, which the one-shot client waits for), and its median to
+  # that phase's wait instead of the average one.
+  sleep "0.$((500 + RANDOM % 100))"
 }
 for s in $(seq 1 "$swaps"); do
   set_file="$out/b.yaml"; (( s % 2 == 0 )) && set_file="$out/a.yaml"

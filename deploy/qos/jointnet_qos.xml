@@ -30,7 +30,7 @@
         stalls or aborts its peers.
     shm_only: shared memory only (discovery and data); no socket at all (the same risk).
     Liveliness (every participant profile): a lease of 1 s announced every 250 ms (the
-        coordinator: every 100 ms), instead of Fast DDS's 20 s / 3 s: a participant that dies
+        coordinator: every 50 ms), instead of Fast DDS's 20 s / 3 s: a participant that dies
         (kill -9, a crash) is dropped by its peers within about 1 s and its endpoints unmatch,
         which every Reader counts (ReaderHealth::writers_lost). Four announcements per lease
         leave room for a loaded machine; a false drop only unmatches until the next
@@ -179,11 +179,12 @@
     </participant>
 
     <participant profile_name="jointnet_coordinator">
-      <!-- jointnet_default, plus a 100 ms participant announcement period (instead of 1 s): the
-           designer node uses it (when the file has it), so that a short-lived `jointnet swap`
-           client discovers the designer in ~0.1 s instead of up to 1 s (Fast DDS 2.9 answers a
-           new participant only with its next periodic announcement). Costs a few small SPDP
-           datagrams per second on loopback. -->
+      <!-- jointnet_default, plus a 50 ms participant announcement period (instead of 250 ms):
+           the designer node uses it (when the file has it), so that a short-lived `jointnet swap`
+           client discovers the designer within 50 ms, 25 ms on average (Fast DDS 2.9 answers a
+           new participant only with its next periodic announcement). Costs 20 small SPDP
+           datagrams per second to each participant on loopback. (100 ms until session 11:
+           bench/RESULTS.md, "the coordinator's announcements every 50 ms".) -->
       <rtps>
         <userTransports>
           <transport_id>jointnet_udp_loopback</transport_id>
@@ -197,7 +198,7 @@
             </leaseDuration>
             <leaseAnnouncement>
               <sec>0</sec>
-              <nanosec>100000000</nanosec>
+              <nanosec>50000000</nanosec>
             </leaseAnnouncement>
           </discovery_config>
           <metatrafficUnicastLocatorList>
@@ -221,12 +222,12 @@
     <participant profile_name="jointnet_swap_client">
       <!-- jointnet_default without initial peers: the one-shot `jointnet swap` client's
            participant (issue 14). It announces itself to no one at start, waits for the designer
-           node's next periodic announcement (jointnet_coordinator: every 100 ms), and answers it
+           node's next periodic announcement (jointnet_coordinator: every 50 ms), and answers it
            at once; the designer then discovers the client after the client discovered it, so the
            designer's endpoint announcements reach a client that already knows it (Fast DDS 2.9
            drops them otherwise and repeats them only after the client's initial ACKNACK, 70 ms,
            or the next heartbeat, 1 s). Other participants discover it with their own periodic
-           announcements (1 s), which a swap does not need. -->
+           announcements (250 ms), which a swap does not need. -->
       <rtps>
         <userTransports>
           <transport_id>jointnet_udp_loopback</transport_id>

@@ -19,7 +19,7 @@
 namespace jointnet::designer {
 
 /// The participant profile the node prefers (when the QoS file has it and --profile is not
-/// given): jointnet_default with 100 ms announcements, so swap clients discover the node fast.
+/// given): jointnet_default with 50 ms announcements, so swap clients discover the node fast.
 inline constexpr const char* kCoordinatorProfile = "jointnet_coordinator";
 
 struct DesignerNodeOptions {
