@@ -78,7 +78,7 @@
     datasharing_best_effort  BEST_EFFORT with data sharing ON.
   Every variant keeps the 5 ms deadline of state_* / command_*.
   The transports of `jointnet bench latency`, option transport: shm = participant shm_only, udp =
-  udp_only, datasharing = shm_only (discovery) + a datasharing* variant (data); with --secure,
+  udp_only, datasharing = shm_only (discovery) + a datasharing* variant (data); with its secure flag,
   jointnet_default instead of shm_only (deploy/README.md: the secure handshake stall).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -45,6 +46,28 @@ class DdsTest : public ::testing::Test {
  protected:
   void TearDown() override { clean_shm(); }
 };
+
+// XML forbids "--" inside a comment. Fast DDS's parser accepts it, but a strict one (xmllint,
+// Python's, a user's editor) refuses the whole file: a comment that names a command-line flag
+// must not spell it with its dashes.
+TEST(QosFile, NoCommentHoldsADoubleHyphen) {
+  std::ifstream in(kTreeQos);
+  ASSERT_TRUE(in) << kTreeQos;
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_NE(text.find("<!--"), std::string::npos);  // the file has comments to check
+  for (std::size_t open = text.find("<!--"); open != std::string::npos;
+       open = text.find("<!--", open + 4)) {
+    const std::size_t body = open + 4, close = text.find("-->", body);
+    ASSERT_NE(close, std::string::npos) << "a comment that never ends, at byte " << open;
+    const std::size_t dashes = text.find("--", body);
+    EXPECT_GE(dashes, close) << kTreeQos << ":"
+                             << std::count(text.begin(), text.begin() + static_cast<long>(dashes),
+                                           '\n') +
+                                    1
+                             << ": \"--\" inside a comment";
+    open = close;
+  }
+}
 
 TEST(FindQosFile, ExplicitThenEnvThenShareDir) {
   unsetenv("JOINTNET_QOS_FILE");
