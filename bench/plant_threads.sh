@@ -5,7 +5,7 @@
 # runs, reads every plant thread's CPU time (/proc/PID/task/TID/stat: user + system) at two
 # instants 3 s apart, and the kernel function each thread sleeps in (wchan) 20 times in between.
 # A thread is named by where it sleeps most: "receive (recvfrom)" (a Fast DDS UDP receive
-# thread), "timed futex" (Fast DDS's event thread, or another thread that waits with a timeout),
+# thread), "futex wait" (Fast DDS's event thread, the busy one, or an idle helper thread),
 # "sigwait" (jointnet's shutdown thread), "main" (tid = pid: the plant's tick loop), ...
 # Prints, per thread, its CPU in µs per tick (the ticks in the window from the plant's own
 # realtime factor: ticks = window × 1000 × realtime_factor), and the sum.
@@ -56,8 +56,7 @@ def name(tid):
     asleep = [(w, c) for w, c in where[tid].most_common() if w not in ("0", "running")]
     w = asleep[0][0] if asleep else "running"  # wchan 0: running when looked at
     return {"__skb_wait_for_more_packets": "receive (recvfrom)", "do_sigtimedwait": "sigwait",
-            "futex_wait_queue": "futex (Fast DDS's event thread, by its CPU)",
-            "__futex_wait": "futex (Fast DDS's event thread, by its CPU)"}.get(w, w)
+            "futex_wait_queue": "futex wait", "__futex_wait": "futex wait"}.get(w, w)
 print(f"plant pid {pid}: {window:.2f} s window, realtime factor {summary['realtime_factor']:.2f}, "
       f"~{ticks:.0f} ticks, tick p50 {summary['tick_wall_us']['p50']:.1f} µs")
 print("| thread | sleeps in (of 20 looks) | CPU µs per tick |")

@@ -147,8 +147,6 @@ TEST(NodeCommands, TheEventThreadIsLoweredOnlyWhenAsked) {
   EXPECT_EQ(value_of(agent_command("/bin/a", o, 3, 2), "--dds-event-thread"), "low");
 }
 
-// A node that aborts in Fast DDS 2.9's lease-check race (dds/event_thread.hpp) is explained under
-// its log tail, wherever in the log the assertion is; any other abort gets no such line.
 // How the launcher reads a node's status at stop: a node whose DDS teardown hung ends itself
 // with status 10 (jointnet/dds/teardown.hpp), which is warned of, not counted as a failure. A
 // real child that exits 10 on SIGTERM, as a hung node's watchdog makes it, is read so.
@@ -174,6 +172,8 @@ TEST(ChildProcess, ATeardownThatHungIsToldApartFromACleanStopAndAFailure) {
   std::filesystem::remove(log);
 }
 
+// A node that aborts in Fast DDS 2.9's lease-check race (dds/event_thread.hpp) is explained under
+// its log tail, wherever in the log the assertion is; any other abort gets no such line.
 TEST(ChildProcess, AKnownFastDdsAbortIsExplainedUnderTheLogTail) {
   const std::string assertion =
       "jointnet-agent: ./src/cpp/rtps/builtin/discovery/participant/PDP.cpp:1140: void "

@@ -29,15 +29,20 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// A node's exit status after the launcher stopped it: 0, or SIGINT/SIGTERM (its clean stop).
-bool clean_stop(int status) { return stop_verdict(status) == StopVerdict::kClean; }
-bool teardown_hung(int status) { return stop_verdict(status) == StopVerdict::kTeardownHung; }
-
-void warn_teardown_hung(const Progress& progress, const std::string& name) {
+/// True if `status` is ExitCode::kTeardownHung (deploy::stop_verdict), which it then warns of:
+/// the process's work was done, only deleting its DDS entities hung.
+bool warn_if_teardown_hung(int status, const Progress& progress, const std::string& name) {
+  if (stop_verdict(status) != StopVerdict::kTeardownHung) return false;
   progress.warn(name +
                 " ended with status 10: its work was done, but deleting its DDS entities "
                 "hung (most likely Fast DDS 2.9's teardown deadlock, eProsima/Fast-DDS#6502; "
                 "deploy/README.md, \"Exit codes\"); nothing the run collected is lost");
+  return true;
+}
+
+/// True if the plant, whose run has ended, failed: any status but 0 and 10 (warned of).
+bool plant_failed(int status, const Progress& progress, const std::string& name) {
+  return status != 0 && !warn_if_teardown_hung(status, progress, name);
 }
 
 nlohmann::json read_json_or_empty(const fs::path& path) {
@@ -70,11 +75,8 @@ int stop_and_count_failures(const std::vector<std::unique_ptr<ChildProcess>>& no
   const std::vector<int> status = stop_together(nodes, grace);
   int failures = 0;
   for (std::size_t i = 0; i < nodes.size(); ++i) {
-    if (clean_stop(status[i]) || (i < ended.size() && ended[i])) continue;
-    if (teardown_hung(status[i])) {
-      warn_teardown_hung(progress, nodes[i]->name());
-      continue;
-    }
+    if (stop_verdict(status[i]) == StopVerdict::kClean || (i < ended.size() && ended[i])) continue;
+    if (warn_if_teardown_hung(status[i], progress, nodes[i]->name())) continue;
     progress.warn(nodes[i]->name() + " ended with status " + std::to_string(status[i]) +
                   "; its log:\n" + nodes[i]->log_tail());
     ++failures;
@@ -226,8 +228,7 @@ class Launcher::Phase {
     PhaseRun r;
     r.process_failures = stop_and_count_failures(nodes_, grace(), l_.progress_, ended_);
     l_.conductor_->wait_quietly(agent_stopped, 2000ms);  // their last status, typed
-    if (teardown_hung(plant_status)) warn_teardown_hung(l_.progress_, plant_->name());
-    if (plant_status != 0 && !teardown_hung(plant_status))
+    if (plant_failed(plant_status, l_.progress_, plant_->name()))
       throw Error(ExitCode::kError, "the plant failed in phase " + spec_.name + " (exit " +
                                         std::to_string(plant_status) + "); its log:\n" +
                                         plant_->log_tail());
@@ -524,8 +525,7 @@ class Launcher::Persistent {
     plant_->signal(SIGTERM);  // the plant and the other nodes shut down in parallel
     const int failures = stop_and_count_failures(nodes_, grace(), l_.progress_);
     const int plant_status = plant_->stop(grace());
-    if (teardown_hung(plant_status)) warn_teardown_hung(l_.progress_, plant_->name());
-    if (plant_status != 0 && !teardown_hung(plant_status))
+    if (plant_failed(plant_status, l_.progress_, plant_->name()))
       throw Error(ExitCode::kError, "the plant ended with status " + std::to_string(plant_status) +
                                         "; its log:\n" + plant_->log_tail());
     l_.conductor_->wait_quietly(agent_stopped, 2000ms);  // their last status, typed
